@@ -1,0 +1,102 @@
+"""The simulation view of a document: rigid bodies after the fixed-joint merge.
+
+Every pose is a 4×4 homogeneous transform in Drake's monogram notation: ``X_BW`` is the pose of
+frame W (a wing) in frame B (its body). Bodies are listed parents first; the root is ``bodies[0]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .views import Geometry, Problem, Propellor, Thrust, Wing
+
+
+@dataclass
+class SimBody:
+    """A rigid body: one surviving link and every link fixed to it.
+
+    ``p_BoBcm_B`` is the centre of mass from the body origin, in body axes (m); ``I_Bcm_B`` the
+    rotational inertia about the centre of mass, in body axes (kg·m²).
+    """
+
+    name: str
+    mass_kg: float
+    p_BoBcm_B: np.ndarray
+    I_Bcm_B: np.ndarray
+    collisions: list[tuple[np.ndarray, Geometry]] = field(default_factory=list)
+    merged: list[str] = field(default_factory=list)
+
+
+@dataclass
+class SimJoint:
+    """A moving joint between two bodies; ``X_PJ`` is the joint frame in the parent body."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    X_PJ: np.ndarray
+    axis_J: np.ndarray
+    lower: float
+    upper: float
+    effort: float
+    velocity: float
+    actuated: bool
+
+
+@dataclass
+class SimWing:
+    """A wing on a body; ``X_BW`` is the wing frame (quarter chord, x forward, z up) in the body."""
+
+    element: Wing
+    body: str
+    X_BW: np.ndarray
+
+
+@dataclass
+class SimThruster:
+    """A thrust or propellor element; ``axis_B`` is its unit thrust direction in body axes."""
+
+    element: Thrust | Propellor
+    body: str
+    X_BT: np.ndarray
+    axis_B: np.ndarray
+
+
+@dataclass(frozen=True)
+class InputChannel:
+    """One entry of the input vector, in Drake's order.
+
+    ``kind`` is ``joint`` (an actuated joint, radians), ``thrust``, ``propellor`` or
+    ``control_surface`` (a ``wing_with_control_surface`` deflection, radians).
+    """
+
+    name: str
+    kind: str
+    target: str
+    lower: float
+    upper: float
+
+
+@dataclass
+class SimModel:
+    """What the dynamics layer builds a DART skeleton from."""
+
+    name: str
+    root: str
+    bodies: list[SimBody]
+    joints: list[SimJoint]
+    wings: list[SimWing]
+    thrusters: list[SimThruster]
+    inputs: list[InputChannel]
+    base_dir: Path
+    problems: list[Problem] = field(default_factory=list)
+
+    def body(self, name: str) -> SimBody:
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise KeyError(name)
