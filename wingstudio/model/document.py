@@ -1,0 +1,584 @@
+"""The aircraft document: one URDF tree, its views, its edits and its lossless export.
+
+Example::
+
+    doc = Document.load("sample_models/glider/glider.urdf")
+    wing = doc.force_element("wing")
+    doc.update_force_element("wing", origin=Origin((0.01, 0, 0)), chord_m=0.2)
+    doc.save("glider-edited.urdf")       # only the edited lines differ from the input
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from lxml import etree
+
+from . import params as P
+from . import reader
+from .paths import PathRefused, resolve_reference
+from .views import (
+    ForceElement,
+    Geometry,
+    Joint,
+    Link,
+    Origin,
+    Problem,
+    Propellor,
+    Thrust,
+    Transmission,
+    Wing,
+    classify_profile,
+)
+from .xmlio import SourceMap, XMLError, decode, parse
+
+
+class ModelError(ValueError):
+    """A document that cannot be read or an edit that is refused; the message names the file and
+    the element."""
+
+
+# view field → XML attribute, per force-element kind
+_WING_ATTRS = {
+    "profile": "profile",
+    "chord_m": "chord",
+    "span_m": "span",
+    "stall_angle_deg": "stall_angle",
+    "nominal_speed_mps": "nominal_speed",
+    "visual_geometry": "visual_geometry",
+    "control_surface_chord_m": "control_surface_chord",
+    "control_surface_min_deflection_rad": "control_surface_min_deflection",
+    "control_surface_max_deflection_rad": "control_surface_max_deflection",
+}
+_THRUST_ATTRS = {"scale_factor": "scale_factor", "lower_limit": "lower_limit", "upper_limit": "upper_limit"}
+_PROPELLOR_ATTRS = {
+    "scale_factor_thrust": "scale_factor_thrust",
+    "scale_factor_moment": "scale_factor_moment",
+    "lower_limit": "lower_limit",
+    "upper_limit": "upper_limit",
+    "visual_geometry": "visual_geometry",
+    "visual_diameter_m": "visual_diameter",
+}
+ATTRS = {"wing": _WING_ATTRS, "wing_with_control_surface": _WING_ATTRS, "thrust": _THRUST_ATTRS,
+         "propellor": _PROPELLOR_ATTRS}
+_POSITIVE = {"chord_m", "span_m", "nominal_speed_mps", "control_surface_chord_m", "visual_diameter_m"}
+
+
+class Document:
+    """A URDF aircraft. The lxml tree is the truth; views are derived from it on demand."""
+
+    def __init__(self, text: str, *, path: Path | None = None, base_dir: Path | None = None,
+                 allow_outside: bool = False, encoding: str = "utf-8") -> None:
+        self.path = Path(path) if path is not None else None
+        self.base_dir = Path(base_dir) if base_dir is not None else (
+            self.path.parent if self.path is not None else Path.cwd())
+        self.allow_outside = allow_outside
+        self.encoding = encoding
+        self.file = str(self.path) if self.path is not None else "<string>"
+        try:
+            self.root = parse(text)
+        except XMLError as exc:
+            raise ModelError(f"{self.file}: not a readable URDF: {exc}") from exc
+        self._source = SourceMap(text, self.root)
+        self.revision = 0
+        self._views: reader.Views | None = None
+        self._problems: list[Problem] | None = None
+
+    # --- loading and saving -----------------------------------------------------------------
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], allow_outside: bool = False) -> Document:
+        """Read a URDF file. Raises :class:`ModelError` for unreadable XML; every other problem is
+        collected in :attr:`problems`."""
+        p = Path(path)
+        try:
+            data = p.read_bytes()
+        except OSError as exc:
+            raise ModelError(f"{p}: cannot read: {exc.strerror or exc}") from exc
+        try:
+            text, encoding = decode(data)
+        except XMLError as exc:
+            raise ModelError(f"{p}: {exc}") from exc
+        return cls(text, path=p, allow_outside=allow_outside, encoding=encoding)
+
+    @classmethod
+    def from_string(cls, text: str, base_dir: str | os.PathLike[str] | None = None,
+                    path: str | os.PathLike[str] | None = None, allow_outside: bool = False) -> Document:
+        return cls(text, path=Path(path) if path else None,
+                   base_dir=Path(base_dir) if base_dir else None, allow_outside=allow_outside)
+
+    def to_string(self) -> str:
+        """The document as text; byte-identical to the input where nothing was edited."""
+        return self._source.render()
+
+    def to_bytes(self) -> bytes:
+        return self.to_string().encode(self.encoding)
+
+    def save(self, path: str | os.PathLike[str] | None = None, backup: bool = True) -> Path:
+        """Write atomically (a temporary file in the same folder, then a rename). An existing file
+        is first copied to ``NAME.bak`` unless ``backup`` is false."""
+        target = Path(path) if path is not None else self.path
+        if target is None:
+            raise ModelError("<string>: no file to save to; give a path")
+        data = self.to_bytes()
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if backup and target.exists():
+            shutil.copy2(target, target.with_name(target.name + ".bak"))
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return target
+
+    # --- views ------------------------------------------------------------------------------
+
+    @property
+    def _v(self) -> reader.Views:
+        if self._views is None:
+            self._views = reader.read(self.root, self.file)
+        return self._views
+
+    @property
+    def name(self) -> str:
+        return self.root.get("name", "")
+
+    @property
+    def links(self) -> list[Link]:
+        return list(self._v.links)
+
+    @property
+    def joints(self) -> list[Joint]:
+        return list(self._v.joints)
+
+    @property
+    def transmissions(self) -> list[Transmission]:
+        return list(self._v.transmissions)
+
+    @property
+    def force_elements(self) -> list[ForceElement]:
+        return list(self._v.force_elements)
+
+    @property
+    def wings(self) -> list[Wing]:
+        return [f for f in self._v.force_elements if isinstance(f, Wing)]
+
+    @property
+    def thrusters(self) -> list[Thrust | Propellor]:
+        return [f for f in self._v.force_elements if isinstance(f, (Thrust, Propellor))]
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        return dict(self._v.parameters)
+
+    def link(self, name: str) -> Link:
+        return self._find(self._v.links, name, "link")
+
+    def joint(self, name: str) -> Joint:
+        return self._find(self._v.joints, name, "joint")
+
+    def force_element(self, name: str) -> ForceElement:
+        return self._find(self._v.force_elements, name, "force_element")
+
+    def _find(self, items: list[Any], name: str, what: str) -> Any:
+        for it in items:
+            if it.name == name:
+                return it
+        known = ", ".join(repr(i.name) for i in items) or "none"
+        raise ModelError(f"{self.file}: no {what} named {name!r} (known: {known})")
+
+    @property
+    def problems(self) -> list[Problem]:
+        """Everything :meth:`check` finds, for the current revision."""
+        if self._problems is None:
+            from .check import check
+
+            self._problems = check(self)
+        return list(self._problems)
+
+    def check(self) -> list[Problem]:
+        return self.problems
+
+    def read_problems(self) -> list[Problem]:
+        """Problems found while reading values (bad numbers, missing attributes, axes)."""
+        return list(self._v.problems)
+
+    def resolve(self, ref: str) -> Path:
+        """The file a mesh or profile reference names; see :func:`paths.resolve_reference`."""
+        return resolve_reference(ref, self.base_dir, self.allow_outside)
+
+    def simulation_view(self):  # -> SimModel (import cycle kept out of the signature)
+        """Bodies after the fixed-joint merge, with every element re-expressed in its body."""
+        from .merge import simulation_view
+
+        return simulation_view(self)
+
+    # --- the tree -----------------------------------------------------------------------------
+
+    def _changed(self) -> None:
+        self.revision += 1
+        self._views = None
+        self._problems = None
+
+    def _tag(self, name: str) -> str:
+        ns = etree.QName(self.root).namespace
+        return f"{{{ns}}}{name}" if ns else name
+
+    def force_element_node(self, name: str) -> etree._Element:
+        for fe in reader.children(self.root, "force_element"):
+            if (fe.get("name") or "").replace(".", "_") == name:
+                return fe
+        raise ModelError(f"{self.file}: no force_element named {name!r}")
+
+    def _link_node(self, name: str) -> etree._Element:
+        for el in reader.children(self.root, "link"):
+            if el.get("name") == name:
+                return el
+        raise ModelError(f"{self.file}: no link named {name!r}")
+
+    def _collision_node(self, link: str, index: int) -> etree._Element:
+        nodes = list(reader.children(self._link_node(link), "collision"))
+        if not 0 <= index < len(nodes):
+            raise ModelError(f"{self.file}: link {link!r} has no collision {index} ({len(nodes)} in all)")
+        return nodes[index]
+
+    # --- edits: force elements ------------------------------------------------------------------
+
+    def update_force_element(self, name: str, **changes: Any) -> ForceElement:
+        """Change attributes of a force element by view field name (``chord_m=0.2``,
+        ``origin=Origin(...)``, ``parent="Fuselage"``, ``axis=(1, 0, 0)``, ``name=...``).
+        Every value is validated first; a refused edit leaves the tree untouched."""
+        fe = self.force_element_node(name)
+        body = reader.force_body(fe)
+        if body is None:
+            raise ModelError(f"{self.file}: force_element {name!r} has no wing/thrust/propellor")
+        kind = reader.local(body)
+        where = f"{self.file}: force_element {name!r} <{kind}>"
+        table = ATTRS[kind]
+        plan: list[tuple[str, Any]] = []
+        for key, value in changes.items():
+            if key in ("origin", "parent", "axis", "name"):
+                plan.append((key, self._validate_special(key, value, where, kind, name)))
+            elif key in table:
+                plan.append((key, self._validate_attr(key, value, where)))
+            else:
+                allowed = ", ".join(sorted([*table, "origin", "parent", "axis", "name"]))
+                raise ModelError(f"{where}: no field {key!r} (fields: {allowed})")
+        self._check_limits(body, table, dict(plan), where)
+        for key, value in plan:
+            if key == "origin":
+                self._write_origin(body, value)
+            elif key == "parent":
+                self._ensure_child(body, "parent", first=True).set("link", value)
+            elif key == "axis":
+                self._ensure_child(body, "axis").set("xyz", " ".join(P.format_number(a) for a in value))
+            elif key == "name":
+                self._rename(fe, value)
+            else:
+                body.set(table[key], _attr_text(value))
+        self._changed()
+        return self.force_element(changes.get("name", name))
+
+    def _validate_attr(self, key: str, value: Any, where: str) -> Any:
+        if key == "profile":
+            if not isinstance(value, str) or classify_profile(value) is None:
+                raise ModelError(f"{where}: unknown profile {value!r}: use 'flat plate', NACAxxxx, "
+                                 "NACAxxxxx, or a .dat, .mat or .csv file")
+            return value
+        if key == "visual_geometry":
+            if not isinstance(value, bool):
+                raise ModelError(f"{where}: visual_geometry must be true or false, got {value!r}")
+            return value
+        try:
+            x = float(value)
+        except (TypeError, ValueError) as exc:
+            raise ModelError(f"{where}: {key} must be a number, got {value!r}") from exc
+        if math.isnan(x) or (key not in ("lower_limit", "upper_limit", "control_surface_min_deflection_rad",
+                                         "control_surface_max_deflection_rad") and not math.isfinite(x)):
+            raise ModelError(f"{where}: {key} must be finite, got {value!r}")
+        if key in _POSITIVE and x <= 0:
+            raise ModelError(f"{where}: {key} must be positive, got {value!r}")
+        if key == "stall_angle_deg" and not 0 < x <= 181:
+            raise ModelError(f"{where}: stall_angle_deg must be in (0, 181], got {value!r}")
+        return x
+
+    def _validate_special(self, key: str, value: Any, where: str, kind: str, name: str) -> Any:
+        if key == "origin":
+            if not isinstance(value, Origin) or not all(
+                    math.isfinite(float(v)) for v in (*value.xyz, *value.rpy)):
+                raise ModelError(f"{where}: origin must be an Origin with finite xyz and rpy")
+            return value
+        if key == "parent":
+            if value not in {link.name for link in self._v.links}:
+                raise ModelError(f"{where}: parent {value!r} is not a link of this model")
+            return value
+        if key == "axis":
+            if kind not in ("thrust", "propellor"):
+                raise ModelError(f"{where}: only thrust and propellor elements have an axis")
+            try:
+                a = [float(v) for v in value]
+            except (TypeError, ValueError) as exc:
+                raise ModelError(f"{where}: axis must be three numbers, got {value!r}") from exc
+            n = math.sqrt(sum(v * v for v in a)) if len(a) == 3 else float("nan")
+            if not math.isfinite(n) or n < 1e-12:
+                raise ModelError(f"{where}: axis must be three finite numbers, not all zero, got {value!r}")
+            return tuple(v / n for v in a)
+        new = str(value).strip()
+        if not new or any(c.isspace() for c in new):
+            raise ModelError(f"{where}: a name must be non-empty without spaces, got {value!r}")
+        if new != name and new in {f.name for f in self._v.force_elements}:
+            raise ModelError(f"{where}: a force element named {new!r} exists already")
+        return new
+
+    def _check_limits(self, body: etree._Element, table: dict[str, str], plan: dict[str, Any],
+                      where: str) -> None:
+        for lo_key, hi_key in (("lower_limit", "upper_limit"),
+                               ("control_surface_min_deflection_rad", "control_surface_max_deflection_rad")):
+            if lo_key not in table or (lo_key not in plan and hi_key not in plan):
+                continue
+            current = {f: getattr(self._view_of(body), f, None) for f in (lo_key, hi_key)}
+            lo = plan.get(lo_key, current[lo_key])
+            hi = plan.get(hi_key, current[hi_key])
+            if lo is not None and hi is not None and lo > hi:
+                raise ModelError(f"{where}: {lo_key} {lo} is above {hi_key} {hi}")
+
+    def _view_of(self, body: etree._Element) -> ForceElement:
+        fe = body.getparent()
+        return self.force_element((fe.get("name") or "").replace(".", "_"))
+
+    def _rename(self, fe: etree._Element, new: str) -> None:
+        fe.set("name", new)
+
+    def rename_force_element(self, old: str, new: str) -> ForceElement:
+        return self.update_force_element(old, name=new)
+
+    def add_force_element(self, view: ForceElement) -> ForceElement:
+        """Append a new force element (after the last one) built from a view."""
+        where = f"{self.file}: force_element {view.name!r}"
+        if view.name in {f.name for f in self._v.force_elements}:
+            raise ModelError(f"{where}: a force element with this name exists already")
+        kind = view.kind
+        table = ATTRS[kind]
+        values = {k: getattr(view, k) for k in table}
+        values = {k: v for k, v in values.items() if v is not None and not (
+            isinstance(v, float) and math.isinf(v))}
+        for k, v in values.items():
+            values[k] = self._validate_attr(k, v, where)
+        self._validate_special("name", view.name, where, kind, "")
+        self._validate_special("parent", view.parent, where, kind, view.name)
+        self._validate_special("origin", view.origin, where, kind, view.name)
+        axis = None
+        if isinstance(view, (Thrust, Propellor)):
+            axis = self._validate_special("axis", view.axis, where, kind, view.name)
+        existing = list(reader.children(self.root, "force_element"))
+        anchor = existing[-1] if existing else None
+        fe = etree.Element(self._tag("force_element"), name=view.name)
+        body = etree.SubElement(fe, self._tag(kind))
+        for k, v in values.items():
+            body.set(table[k], _attr_text(v))
+        etree.SubElement(body, self._tag("parent"), link=view.parent)
+        origin = etree.SubElement(body, self._tag("origin"))
+        origin.set("xyz", _vec(view.origin.xyz))
+        origin.set("rpy", _vec(view.origin.rpy))
+        if axis is not None:
+            etree.SubElement(body, self._tag("axis"), xyz=_vec(axis))
+        _insert_indented(self.root, fe, after=anchor)
+        self._changed()
+        return self.force_element(view.name)
+
+    def remove_force_element(self, name: str) -> None:
+        _remove_indented(self.force_element_node(name))
+        self._changed()
+
+    # --- edits: collisions --------------------------------------------------------------------
+
+    def add_collision(self, link: str, geometry: Geometry, origin: Origin | None = None) -> int:
+        """Add a collision to a link (after its last collision); returns its index."""
+        node = self._link_node(link)
+        where = f"{self.file}: link {link!r} new collision"
+        _validate_geometry(geometry, where)
+        origin = origin or Origin()
+        self._validate_special("origin", origin, where, "collision", "")
+        existing = list(reader.children(node, "collision"))
+        anchor = existing[-1] if existing else (list(reader.children(node))[-1]
+                                                if len(list(reader.children(node))) else None)
+        col = etree.Element(self._tag("collision"))
+        o = etree.SubElement(col, self._tag("origin"))
+        o.set("xyz", _vec(origin.xyz))
+        o.set("rpy", _vec(origin.rpy))
+        g = etree.SubElement(col, self._tag("geometry"))
+        self._write_geometry(g, geometry)
+        _insert_indented(node, col, after=anchor)
+        self._changed()
+        return len(existing)
+
+    def update_collision(self, link: str, index: int, geometry: Geometry | None = None,
+                         origin: Origin | None = None) -> None:
+        node = self._collision_node(link, index)
+        where = f"{self.file}: link {link!r} collision {index}"
+        if geometry is not None:
+            _validate_geometry(geometry, where)
+        if origin is not None:
+            self._validate_special("origin", origin, where, "collision", "")
+        if origin is not None:
+            self._write_origin(node, origin)
+        if geometry is not None:
+            g = reader.child(node, "geometry")
+            if g is None:
+                g = self._ensure_child(node, "geometry")
+            shape = next(reader.children(g), None)
+            if shape is not None and reader.local(shape) == geometry.kind:
+                _set_geometry_attrs(shape, geometry)
+            else:
+                for c in list(reader.children(g)):
+                    _remove_indented(c)
+                self._write_geometry(g, geometry)
+        self._changed()
+
+    def remove_collision(self, link: str, index: int) -> None:
+        _remove_indented(self._collision_node(link, index))
+        self._changed()
+
+    def _write_geometry(self, g: etree._Element, geometry: Geometry) -> None:
+        shape = etree.Element(self._tag(geometry.kind))
+        _set_geometry_attrs(shape, geometry)
+        _insert_indented(g, shape, after=None)
+
+    # --- small tree helpers -------------------------------------------------------------------
+
+    def _ensure_child(self, parent: etree._Element, name: str, first: bool = False) -> etree._Element:
+        c = reader.child(parent, name)
+        if c is None:
+            c = etree.Element(self._tag(name))
+            kids = list(reader.children(parent))
+            _insert_indented(parent, c, after=None if first or not kids else kids[-1], first=first)
+        return c
+
+    def _write_origin(self, parent: etree._Element, origin: Origin) -> None:
+        o = self._ensure_child(parent, "origin")
+        o.set("xyz", _vec(origin.xyz))
+        if origin.has_rotation or o.get("rpy") is not None:
+            o.set("rpy", _vec(origin.rpy))
+
+
+def _attr_text(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return value
+    return P.format_number(float(value))
+
+
+def _vec(values: tuple[float, ...]) -> str:
+    return " ".join(P.format_number(float(v)) for v in values)
+
+
+def _validate_geometry(g: Geometry, where: str) -> None:
+    def positive(x: Any) -> bool:
+        return x is not None and math.isfinite(float(x)) and float(x) > 0
+
+    ok = {
+        "box": lambda: g.size is not None and len(g.size) == 3 and all(positive(s) for s in g.size),
+        "sphere": lambda: positive(g.radius),
+        "cylinder": lambda: positive(g.radius) and positive(g.length),
+        "mesh": lambda: bool(g.filename),
+    }.get(g.kind)
+    if ok is None:
+        raise ModelError(f"{where}: unknown geometry kind {g.kind!r} (box, cylinder, sphere, mesh)")
+    if not ok():
+        raise ModelError(f"{where}: invalid {g.kind} geometry {g}: sizes must be positive and finite")
+
+
+def _set_geometry_attrs(shape: etree._Element, g: Geometry) -> None:
+    if g.kind == "box":
+        shape.set("size", _vec(g.size or (0, 0, 0)))
+    elif g.kind == "sphere":
+        shape.set("radius", P.format_number(float(g.radius or 0)))
+    elif g.kind == "cylinder":
+        shape.set("radius", P.format_number(float(g.radius or 0)))
+        shape.set("length", P.format_number(float(g.length or 0)))
+    elif g.kind == "mesh":
+        shape.set("filename", g.filename or "")
+        if tuple(g.scale) != (1.0, 1.0, 1.0) or shape.get("scale") is not None:
+            shape.set("scale", _vec(g.scale))
+
+
+def _indent_of(parent: etree._Element) -> tuple[str, str]:
+    """(indent of the parent's children, indent of the parent's closing tag), from whitespace."""
+    kids = [c for c in parent]
+    if kids:
+        ws = parent.text or ""
+        child_indent = ws[ws.rfind("\n") + 1 :] if "\n" in ws else "  "
+        last_tail = kids[-1].tail or ""
+        close_indent = last_tail[last_tail.rfind("\n") + 1 :] if "\n" in last_tail else ""
+        if child_indent.strip():
+            child_indent = "  "
+        return child_indent, close_indent
+    up = parent.getparent()
+    own = ""
+    if up is not None:
+        prev = parent.getprevious()
+        ws = (prev.tail if prev is not None else up.text) or ""
+        own = ws[ws.rfind("\n") + 1 :] if "\n" in ws else ""
+    return own + "  ", own
+
+
+def _pretty(el: etree._Element, indent: str, step: str = "  ") -> None:
+    """Give a new subtree indented text (it has none of its own)."""
+    kids = list(el)
+    if not kids:
+        return
+    el.text = "\n" + indent + step
+    for i, c in enumerate(kids):
+        _pretty(c, indent + step, step)
+        c.tail = "\n" + indent + (step if i < len(kids) - 1 else "")
+
+
+def _insert_indented(parent: etree._Element, new: etree._Element, after: etree._Element | None,
+                     first: bool = False) -> None:
+    """Insert ``new`` into ``parent`` after ``after`` (or at the end, or first), with the
+    indentation of its new siblings, touching no other node's text but one whitespace run."""
+    child_indent, close_indent = _indent_of(parent)
+    _pretty(new, child_indent)
+    kids = list(parent)
+    if not kids:
+        parent.text = "\n" + child_indent
+        new.tail = "\n" + close_indent
+        parent.append(new)
+        return
+    if first:
+        new.tail = parent.text
+        parent.text = "\n" + child_indent
+        parent.insert(0, new)
+        return
+    ref = after if after is not None else kids[-1]
+    new.tail = ref.tail
+    ref.tail = "\n" + child_indent
+    ref.addnext(new)
+    if new.tail is None or "\n" not in new.tail:
+        new.tail = "\n" + (close_indent if new.getnext() is None else child_indent)
+
+
+def _remove_indented(node: etree._Element) -> None:
+    """Remove a node and the whitespace run before it, keeping its neighbours' layout."""
+    parent = node.getparent()
+    prev = node.getprevious()
+    tail = node.tail
+    if prev is not None:
+        prev.tail = tail
+    else:
+        parent.text = tail if node.getnext() is not None or (tail and tail.strip()) else tail
+    parent.remove(node)
+
+
+__all__ = ["Document", "ModelError", "PathRefused"]

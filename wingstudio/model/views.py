@@ -1,0 +1,257 @@
+"""Typed, read-only views of the aircraft document.
+
+The XML tree is the truth; these frozen dataclasses are derived from it after every edit. Units are
+SI with angles as the URDF writes them: joint limits and control-surface deflections in radians,
+stall angles in degrees (Drake's convention). Frames follow URDF: an ``Origin`` is the pose ``X_PC``
+of a child frame C in its parent frame P, with fixed-axis roll-pitch-yaw.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One finding about a document: ``severity`` is ``error``, ``warning`` or ``info``."""
+
+    severity: str
+    message: str
+    element: str = ""
+    file: str = ""
+
+    def __str__(self) -> str:
+        where = ": ".join(p for p in (self.file, self.element) if p)
+        return f"{self.severity}: {where}: {self.message}" if where else f"{self.severity}: {self.message}"
+
+
+def rpy_matrix(rpy: tuple[float, float, float]) -> np.ndarray:
+    """Rotation matrix of URDF fixed-axis roll, pitch, yaw: R = Rz(yaw)·Ry(pitch)·Rx(roll)."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def matrix_rpy(R: np.ndarray) -> tuple[float, float, float]:
+    """Fixed-axis roll, pitch, yaw of a rotation matrix (inverse of :func:`rpy_matrix`)."""
+    pitch = math.asin(max(-1.0, min(1.0, -float(R[2, 0]))))
+    if abs(math.cos(pitch)) > 1e-9:
+        roll = math.atan2(float(R[2, 1]), float(R[2, 2]))
+        yaw = math.atan2(float(R[1, 0]), float(R[0, 0]))
+    else:  # gimbal lock: put everything in yaw
+        roll = 0.0
+        yaw = math.atan2(-float(R[0, 1]), float(R[1, 1]))
+    return (roll, pitch, yaw)
+
+
+@dataclass(frozen=True)
+class Origin:
+    """Pose of a frame in its parent: translation ``xyz`` (m) and roll-pitch-yaw ``rpy`` (rad)."""
+
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def matrix(self) -> np.ndarray:
+        """The 4×4 homogeneous transform ``X_PC``."""
+        X = np.eye(4)
+        X[:3, :3] = rpy_matrix(self.rpy)
+        X[:3, 3] = self.xyz
+        return X
+
+    @staticmethod
+    def from_matrix(X: np.ndarray) -> Origin:
+        xyz = tuple(float(v) for v in X[:3, 3])
+        return Origin(xyz, matrix_rpy(X[:3, :3]))  # type: ignore[arg-type]
+
+    @property
+    def has_rotation(self) -> bool:
+        return any(abs(a) > 1e-12 for a in self.rpy)
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """URDF geometry: ``kind`` is box (``size`` m), cylinder (``radius``, ``length``), sphere
+    (``radius``) or mesh (``filename`` as written, ``scale``)."""
+
+    kind: str
+    size: tuple[float, float, float] | None = None
+    radius: float | None = None
+    length: float | None = None
+    filename: str | None = None
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    @staticmethod
+    def box(size: tuple[float, float, float]) -> Geometry:
+        return Geometry("box", size=tuple(float(s) for s in size))  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class Inertial:
+    """Mass (kg) and inertia (kg·m², about the centre of mass, in the ``origin`` frame's axes)."""
+
+    origin: Origin
+    mass_kg: float
+    inertia: tuple[float, float, float, float, float, float]  # ixx, ixy, ixz, iyy, iyz, izz
+
+    def matrix(self) -> np.ndarray:
+        ixx, ixy, ixz, iyy, iyz, izz = self.inertia
+        return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+@dataclass(frozen=True)
+class Collision:
+    link: str
+    index: int
+    origin: Origin
+    geometry: Geometry
+    name: str | None = None
+
+
+@dataclass(frozen=True)
+class Visual:
+    link: str
+    index: int
+    origin: Origin
+    geometry: Geometry
+    name: str | None = None
+    rgba: tuple[float, float, float, float] | None = None
+    material: str | None = None
+
+
+@dataclass(frozen=True)
+class Link:
+    name: str
+    inertial: Inertial | None
+    visuals: tuple[Visual, ...] = ()
+    collisions: tuple[Collision, ...] = ()
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A URDF joint; ``axis`` is a unit vector in the joint frame, limits in rad (or m)."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: Origin
+    axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    lower: float = -math.inf
+    upper: float = math.inf
+    effort: float = math.inf
+    velocity: float = math.inf
+
+
+@dataclass(frozen=True)
+class Transmission:
+    name: str
+    type: str
+    joints: tuple[str, ...]
+    actuators: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Wing:
+    """A Drake ``wing`` or ``wing_with_control_surface`` element.
+
+    The origin is the quarter-chord point (moment reference); the wing frame is x forward, y along
+    the span to the left, z up. ``control_surface_*`` apply to ``wing_with_control_surface`` only.
+    """
+
+    name: str
+    parent: str
+    origin: Origin
+    profile: str
+    chord_m: float
+    span_m: float
+    stall_angle_deg: float
+    nominal_speed_mps: float
+    kind: str = "wing"
+    visual_geometry: bool = True
+    control_surface_chord_m: float | None = None
+    control_surface_min_deflection_rad: float | None = None
+    control_surface_max_deflection_rad: float | None = None
+
+    @property
+    def area_m2(self) -> float:
+        return self.chord_m * self.span_m
+
+    @property
+    def takes_input(self) -> bool:
+        return self.kind == "wing_with_control_surface"
+
+
+@dataclass(frozen=True)
+class Thrust:
+    """A Drake ``thrust`` element: F = scale_factor · clamp(u, lower, upper) · axis (N)."""
+
+    name: str
+    parent: str
+    origin: Origin
+    axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    scale_factor: float = 1.0
+    lower_limit: float = -math.inf
+    upper_limit: float = math.inf
+    kind: str = "thrust"
+
+    @property
+    def takes_input(self) -> bool:
+        return True
+
+
+@dataclass(frozen=True)
+class Propellor:
+    """A Drake ``propellor`` element: thrust plus a moment scale_factor_moment·u about the axis."""
+
+    name: str
+    parent: str
+    origin: Origin
+    axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    scale_factor_thrust: float = 1.0
+    scale_factor_moment: float = 0.0
+    lower_limit: float = -math.inf
+    upper_limit: float = math.inf
+    visual_geometry: bool = True
+    visual_diameter_m: float = 0.2
+    kind: str = "propellor"
+
+    @property
+    def takes_input(self) -> bool:
+        return True
+
+
+ForceElement = Wing | Thrust | Propellor
+
+
+@dataclass(frozen=True)
+class ParsedProfile:
+    """A wing's ``profile`` attribute classified: ``kind`` is flat_plate, naca, dat, mat or csv."""
+
+    kind: str
+    value: str = field(default="")
+
+
+def classify_profile(text: str) -> ParsedProfile | None:
+    """Classify a ``profile`` attribute; ``None`` when it is none of the known kinds."""
+    t = text.strip()
+    if t.lower().replace("_", " ") in ("flat plate", "flatplate", "flat-plate"):
+        return ParsedProfile("flat_plate")
+    upper = t.upper().replace(" ", "")
+    if upper.startswith("NACA"):
+        digits = upper[4:]
+        if digits.isdigit() and len(digits) in (4, 5):
+            return ParsedProfile("naca", digits)
+        return None
+    suffix = t.rsplit(".", 1)[-1].lower() if "." in t else ""
+    if suffix in ("dat", "mat", "csv"):
+        return ParsedProfile(suffix, t)
+    return None

@@ -1,0 +1,306 @@
+"""Safe XML parsing and a lossless writer.
+
+The parser resolves no entities, loads no DTD and fetches nothing; a DOCTYPE that declares entities
+(billion laughs, external entities) is refused before lxml sees it. The writer gives back the
+original bytes for every subtree an edit did not touch: each parsed node remembers its span in the
+source text, and export splices fresh text only where the tree differs from what was parsed.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from xml.sax.saxutils import escape, quoteattr
+
+from lxml import etree
+
+
+class XMLError(ValueError):
+    """The text is not a well-formed, safe XML document."""
+
+
+_PARSER_OPTIONS = dict(
+    resolve_entities=False,
+    no_network=True,
+    load_dtd=False,
+    dtd_validation=False,
+    huge_tree=False,
+    remove_comments=False,
+    remove_pis=False,
+    remove_blank_text=False,
+    strip_cdata=True,
+)
+
+_DECL_ENCODING = re.compile(rb"^\s*<\?xml[^>]*encoding\s*=\s*[\"']([A-Za-z0-9._-]+)[\"']")
+
+
+def decode(data: bytes) -> tuple[str, str]:
+    """Decode XML bytes with their declared encoding (UTF-8 by default): (text, encoding)."""
+    m = _DECL_ENCODING.match(data)
+    encoding = m.group(1).decode("ascii") if m else "utf-8"
+    if data.startswith(b"\xef\xbb\xbf"):
+        encoding = "utf-8-sig"
+    try:
+        return data.decode(encoding), encoding
+    except (LookupError, UnicodeDecodeError) as exc:
+        raise XMLError(f"cannot decode as {encoding}: {exc}") from exc
+
+
+def _refuse_doctype(text: str) -> None:
+    m = re.search(r"<!DOCTYPE", text)
+    if not m:
+        return
+    rest = text[m.start() : m.start() + 100_000]
+    if re.search(r"<!ENTITY", rest):
+        raise XMLError(
+            "the DOCTYPE declares entities; entity expansion is refused "
+            "(it can exhaust memory or read other files): remove the <!DOCTYPE ...> block"
+        )
+    if re.match(r"<!DOCTYPE\s+\S+\s+(SYSTEM|PUBLIC)", rest):
+        raise XMLError("the DOCTYPE names an external DTD, which is never fetched: remove it")
+
+
+def parse(text: str) -> etree._Element:
+    """Parse a whole document safely and return its root element."""
+    _refuse_doctype(text)
+    parser = etree.XMLParser(**_PARSER_OPTIONS)
+    try:
+        root = etree.fromstring(text.encode("utf-8"), parser) if _has_decl(text) else etree.fromstring(text, parser)
+    except etree.XMLSyntaxError as exc:
+        line = getattr(exc, "lineno", None)
+        where = f"line {line}: " if line else ""
+        raise XMLError(f"{where}{exc.msg if hasattr(exc, 'msg') else exc}") from exc
+    return root
+
+
+def _has_decl(text: str) -> bool:
+    return text.lstrip().startswith("<?xml")
+
+
+# --- source spans ---------------------------------------------------------------------------
+
+
+@dataclass
+class Span:
+    """Offsets into the source text: ``start`` to ``head_end`` is the start tag (the whole node for
+    comments, PIs and self-closing tags), ``close_start`` to ``end`` the end tag."""
+
+    start: int
+    head_end: int
+    close_start: int
+    end: int
+
+
+def _scan(text: str, start: int) -> list[Span]:
+    """Spans of every element, comment and PI from the root element on, in document order."""
+    spans: list[Span] = []
+    open_stack: list[int] = []
+    i = start
+    n = len(text)
+    while True:
+        i = text.find("<", i)
+        if i < 0:
+            break
+        if text.startswith("<!--", i):
+            j = text.index("-->", i) + 3
+            spans.append(Span(i, j, j, j))
+        elif text.startswith("<![CDATA[", i):
+            j = text.index("]]>", i) + 3
+        elif text.startswith("<?", i):
+            j = text.index("?>", i) + 2
+            spans.append(Span(i, j, j, j))
+        elif text.startswith("</", i):
+            j = text.index(">", i) + 1
+            s = spans[open_stack.pop()]
+            s.close_start, s.end = i, j
+            if not open_stack:
+                break
+        else:
+            j = i + 1
+            quote = ""
+            while j < n:
+                c = text[j]
+                if quote:
+                    if c == quote:
+                        quote = ""
+                elif c in "\"'":
+                    quote = c
+                elif c == ">":
+                    break
+                j += 1
+            j += 1
+            self_closing = text[i:j].rstrip(">").rstrip().endswith("/")
+            spans.append(Span(i, j, j, j))
+            if not self_closing:
+                open_stack.append(len(spans) - 1)
+            elif not open_stack:
+                break
+        i = j
+    return spans
+
+
+def _root_start(text: str) -> int:
+    """Offset of the root element's start tag (skipping declaration, comments, PIs, DOCTYPE)."""
+    i = 0
+    while True:
+        i = text.index("<", i)
+        if text.startswith("<!--", i):
+            i = text.index("-->", i) + 3
+        elif text.startswith("<?", i):
+            i = text.index("?>", i) + 2
+        elif text.startswith("<!", i):
+            i = text.index(">", i) + 1
+        else:
+            return i
+
+
+# --- lossless writer -----------------------------------------------------------------------------
+
+_ATTR = re.compile(r"""([^\s=/>]+)\s*=\s*("[^"]*"|'[^']*')""")
+
+
+def _local(tag: str) -> str:
+    return tag.rsplit("}", 1)[-1]
+
+
+class SourceMap:
+    """Remembers how each node of a parsed tree was written, to export it unchanged."""
+
+    def __init__(self, text: str, root: etree._Element) -> None:
+        self.text = text
+        self.root = root
+        start = _root_start(text)
+        spans = _scan(text, start)
+        nodes = list(root.iter())
+        self.exact = len(spans) == len(nodes)
+        self.spans: dict[etree._Element, Span] = {}
+        self.state: dict[etree._Element, tuple] = {}
+        if self.exact:
+            for node, span in zip(nodes, spans, strict=True):
+                self.spans[node] = span
+                self.state[node] = _state(node)
+        self.prefix = text[:start]
+        root_span = self.spans.get(root)
+        self.suffix = text[root_span.end :] if root_span else "\n"
+
+    def render(self) -> str:
+        """The document as text: original bytes wherever the tree is unchanged."""
+        if not self.exact:
+            body = etree.tostring(self.root, encoding="unicode")
+            return self.prefix + body + self.suffix
+        return self.prefix + self._node(self.root) + self.suffix
+
+    def _unchanged(self, node: etree._Element) -> bool:
+        if node not in self.spans or self.state[node] != _state(node):
+            return False
+        return all(self._unchanged(c) for c in node)
+
+    def _node(self, node: etree._Element) -> str:
+        span = self.spans.get(node)
+        if span is not None and self._unchanged(node):
+            return self.text[span.start : span.end]
+        if not isinstance(node.tag, str):  # a new comment or PI
+            return etree.tostring(node, encoding="unicode", with_tail=False)
+        head = self._head(node, span)
+        if len(node) == 0 and not node.text:
+            return head[:-1].rstrip() + "/>" if not head.endswith("/>") else head
+        if head.endswith("/>"):
+            head = head[:-2].rstrip() + ">"
+        parts = [head, self._text(node, "text")]
+        for child in node:
+            parts.append(self._node(child))
+            parts.append(self._text(child, "tail"))
+        close = (
+            self.text[span.close_start : span.end]
+            if span is not None and span.close_start != span.end
+            else f"</{self._qname(node)}>"
+        )
+        parts.append(close)
+        return "".join(parts)
+
+    def _text(self, node: etree._Element, which: str) -> str:
+        """Original text or tail of a node if unchanged, else escaped new text."""
+        value = getattr(node, which) or ""
+        state = self.state.get(node)
+        if state is not None and node in self.spans:
+            original = state[1] if which == "text" else state[2]
+            if (original or "") == value:
+                return self._source_text(node, which)
+        return escape(value)
+
+    def _source_text(self, node: etree._Element, which: str) -> str:
+        span = self.spans[node]
+        if which == "text":
+            first = next(iter(node), None)
+            end = self.spans[first].start if first is not None and first in self.spans else span.close_start
+            return self.text[span.head_end : end]
+        parent = node.getparent()
+        nxt = node.getnext()
+        if nxt is not None and nxt in self.spans:
+            end = self.spans[nxt].start
+        elif parent is not None and parent in self.spans:
+            end = self.spans[parent].close_start
+        else:
+            end = span.end
+        if end < span.end:  # siblings were reordered; fall back to the parsed value
+            return escape(node.tail or "")
+        return self.text[span.end : end]
+
+    def _qname(self, node: etree._Element) -> str:
+        q = etree.QName(node)
+        if q.namespace is None:
+            return q.localname
+        prefix = node.prefix
+        return f"{prefix}:{q.localname}" if prefix else q.localname
+
+    def _head(self, node: etree._Element, span: Span | None) -> str:
+        """The start tag; an original one keeps its layout, with changed values replaced in place."""
+        if span is None:
+            attrs = "".join(f" {_attr_name(node, k)}={quoteattr(v)}" for k, v in node.attrib.items())
+            return f"<{self._qname(node)}{attrs}>"
+        head = self.text[span.start : span.head_end]
+        original = dict(self.state[node][0])
+        current = dict(node.attrib.items())
+        if original == current:
+            return head
+
+        def replace(m: re.Match[str]) -> str:
+            key = _clark(node, m.group(1))
+            if key not in current:
+                return "\x00"
+            if current[key] == original.get(key):
+                return m.group(0)
+            return f"{m.group(1)}{m.group(0)[len(m.group(1)) : m.start(2) - m.start(1)]}{quoteattr(current[key])}"
+
+        head = _ATTR.sub(replace, head)
+        head = re.sub(r"\s*\x00", "", head)
+        added = [k for k in current if k not in original]
+        if added:
+            extra = "".join(f" {_attr_name(node, k)}={quoteattr(current[k])}" for k in added)
+            tail = "/>" if head.endswith("/>") else ">"
+            body = head[: -len(tail)].rstrip()
+            head = body + extra + (" " if tail == "/>" and head[: -len(tail)].endswith(" ") else "") + tail
+        return head
+
+
+def _clark(node: etree._Element, name: str) -> str:
+    if ":" in name and not name.startswith("xmlns"):
+        prefix, local = name.split(":", 1)
+        ns = node.nsmap.get(prefix)
+        return f"{{{ns}}}{local}" if ns else name
+    return name
+
+
+def _attr_name(node: etree._Element, key: str) -> str:
+    if key.startswith("{"):
+        ns, local = key[1:].split("}", 1)
+        for prefix, uri in node.nsmap.items():
+            if uri == ns and prefix:
+                return f"{prefix}:{local}"
+        return local
+    return key
+
+
+def _state(node: etree._Element) -> tuple:
+    attrib = tuple(node.attrib.items()) if isinstance(node.tag, str) else ()
+    return (attrib, node.text, node.tail, tuple(id(c) for c in node), node.tag)
