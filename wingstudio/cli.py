@@ -1,0 +1,191 @@
+"""The ``wingstudio`` command line: a thin layer over model, aero, dynamics and studio.
+
+Every command prints problems as ``severity: file: element: message`` and never a traceback for
+bad input; the exit status is 0 on success, 1 when the model has errors, 2 for unusable input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from .model import Document, ModelError, Problem, Propellor, Thrust, Wing, transplant
+
+DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "sample_models" / "glider" / "glider.urdf"
+
+
+def _load(path: str, allow_outside: bool = False) -> Document:
+    return Document.load(path, allow_outside=allow_outside)
+
+
+def _print_problems(problems: list[Problem], out=sys.stderr) -> None:
+    for p in problems:
+        print(str(p), file=out)
+
+
+def _fmt(x: float | None, unit: str = "") -> str:
+    if x is None:
+        return "-"
+    if math.isinf(x):
+        return ("+" if x > 0 else "-") + "inf"
+    return f"{x:.6g}{unit}"
+
+
+def _vec(v: tuple[float, ...]) -> str:
+    return "(" + ", ".join(f"{a:.4g}" for a in v) + ")"
+
+
+def _table(title: str, header: list[str], rows: list[list[str]]) -> str:
+    if not rows:
+        return f"{title}: none\n"
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+    line = "  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True))
+    body = "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows)
+    return f"{title} ({len(rows)}):\n  {line}\n  " + body.replace("\n", "\n  ") + "\n"
+
+
+def info_text(doc: Document) -> str:
+    """The ``wingstudio info`` report of a document."""
+    out = [f"model {doc.name!r} from {doc.file}\n"]
+    out.append(_table("links", ["name", "mass", "com", "visuals", "collisions"], [
+        [lk.name, _fmt(lk.inertial.mass_kg if lk.inertial else None, " kg"),
+         _vec(lk.inertial.origin.xyz) if lk.inertial else "-",
+         ", ".join(v.geometry.filename or v.geometry.kind for v in lk.visuals) or "-",
+         "; ".join(f"{c.geometry.kind} {_vec(c.geometry.size) if c.geometry.size else ''} at {_vec(c.origin.xyz)}"
+                   for c in lk.collisions) or "-"]
+        for lk in doc.links]))
+    out.append(_table("joints", ["name", "type", "parent", "child", "xyz", "rpy", "axis", "limits"], [
+        [j.name, j.type, j.parent, j.child, _vec(j.origin.xyz), _vec(j.origin.rpy), _vec(j.axis),
+         f"[{_fmt(j.lower)}, {_fmt(j.upper)}]"] for j in doc.joints]))
+    out.append(_table("transmissions", ["name", "type", "joints", "actuators"], [
+        [t.name, t.type, ", ".join(t.joints), ", ".join(t.actuators)] for t in doc.transmissions]))
+    wings = [f for f in doc.force_elements if isinstance(f, Wing)]
+    out.append(_table("wings", ["name", "kind", "parent", "profile", "chord", "span", "stall", "speed", "xyz", "rpy"], [
+        [w.name, w.kind, w.parent, w.profile, _fmt(w.chord_m, " m"), _fmt(w.span_m, " m"),
+         _fmt(w.stall_angle_deg, " deg"), _fmt(w.nominal_speed_mps, " m/s"), _vec(w.origin.xyz), _vec(w.origin.rpy)]
+        for w in wings]))
+    thrusters = [f for f in doc.force_elements if isinstance(f, (Thrust, Propellor))]
+    out.append(_table("thrust", ["name", "kind", "parent", "scale", "limits", "xyz", "axis"], [
+        [t.name, t.kind, t.parent,
+         _fmt(t.scale_factor if isinstance(t, Thrust) else t.scale_factor_thrust, " N/u"),
+         f"[{_fmt(t.lower_limit)}, {_fmt(t.upper_limit)}]", _vec(t.origin.xyz), _vec(t.axis)]
+        for t in thrusters]))
+    return "\n".join(out)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    doc = _load(args.model, args.allow_outside)
+    print(info_text(doc))
+    _print_problems(doc.problems)
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    doc = _load(args.model, args.allow_outside)
+    problems = doc.problems
+    _print_problems(problems, sys.stdout)
+    errors = sum(p.severity == "error" for p in problems)
+    warnings = sum(p.severity == "warning" for p in problems)
+    print(f"{doc.file}: {errors} error(s), {warnings} warning(s)")
+    return 1 if errors else 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    doc = _load(args.model, args.allow_outside)
+    _print_problems(doc.problems)
+    target = doc.save(args.output)
+    print(f"wrote {target}")
+    return 0
+
+
+def cmd_transplant(args: argparse.Namespace) -> int:
+    out = Path(args.output).resolve()
+    if out in (Path(args.old).resolve(), Path(args.new).resolve()):
+        print(f"error: {out}: transplant writes a new file; it never edits its inputs in place", file=sys.stderr)
+        return 2
+    old = _load(args.old, args.allow_outside)
+    new = _load(args.new, args.allow_outside)
+    report = transplant(old, new)
+    for line in report.lines():
+        print(line)
+    new.save(out)
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_coeffs(args: argparse.Namespace) -> int:
+    from .aero.cli import coeffs_main
+
+    return coeffs_main(args.model, args.wing, args.csv, args.plot)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from .dynamics.cli import simulate_main
+
+    return simulate_main(args)
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from .studio.app import serve
+
+    serve(args.model, args.host, args.port, args.allow_outside)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="wingstudio", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def model_cmd(name: str, help_: str, fn, model_default: bool = False) -> argparse.ArgumentParser:
+        sp = sub.add_parser(name, help=help_)
+        if model_default:
+            sp.add_argument("model", nargs="?", default=str(DEFAULT_MODEL), help="URDF file (default: sample glider)")
+        else:
+            sp.add_argument("model", help="URDF file")
+        sp.add_argument("--allow-outside", action="store_true",
+                        help="allow mesh and profile paths outside the model's folder")
+        sp.set_defaults(fn=fn)
+        return sp
+
+    model_cmd("info", "list links, joints, collisions and force elements", cmd_info)
+    model_cmd("check", "report problems; exit status 1 on errors", cmd_check)
+    sp = model_cmd("export", "write the document (byte-identical when unedited)", cmd_export)
+    sp.add_argument("-o", "--output", required=True, help="output URDF")
+    sp = sub.add_parser("transplant", help="copy collisions and force elements from OLD into NEW")
+    sp.add_argument("old")
+    sp.add_argument("new")
+    sp.add_argument("-o", "--output", required=True, help="output URDF (never OLD or NEW)")
+    sp.add_argument("--allow-outside", action="store_true")
+    sp.set_defaults(fn=cmd_transplant)
+    sp = model_cmd("coeffs", "build and print each wing's coefficient tables", cmd_coeffs)
+    sp.add_argument("--wing", help="only this wing")
+    sp.add_argument("--csv", help="write the tables to this CSV")
+    sp.add_argument("--plot", help="write a plot to this PNG")
+    sp = model_cmd("simulate", "fly the model headless in DART", cmd_simulate)
+    try:
+        from .dynamics.cli import add_simulate_arguments
+    except ImportError:  # the dynamics layer cannot import (dartpy missing): say so when used
+        add_simulate_arguments = None
+    if add_simulate_arguments is not None:
+        add_simulate_arguments(sp)
+    sp = model_cmd("serve", "start the studio in the browser", cmd_serve, model_default=True)
+    sp.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    sp.add_argument("--port", type=int, default=8080)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.fn(args)
+    except ModelError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,39 @@
+"""The aircraft document: a URDF tree with Drake force elements, its views, edits and export.
+
+Example::
+
+    from wingstudio.model import Document
+    doc = Document.load("tests/data/drake/Wingeron/Plane.URDF")
+    print([w.name for w in doc.wings], [str(p) for p in doc.problems])
+"""
+
+from .document import Document, ModelError
+from .paths import PathRefused, resolve_reference
+from .sim import InputChannel, SimBody, SimJoint, SimModel, SimThruster, SimWing
+from .transplant import TransplantReport, transplant
+from .views import (
+    Collision,
+    ForceElement,
+    Geometry,
+    Inertial,
+    Joint,
+    Link,
+    Origin,
+    ParsedProfile,
+    Problem,
+    Propellor,
+    Thrust,
+    Transmission,
+    Visual,
+    Wing,
+    classify_profile,
+    matrix_rpy,
+    rpy_matrix,
+)
+
+__all__ = [
+    "Collision", "Document", "ForceElement", "Geometry", "Inertial", "InputChannel", "Joint", "Link",
+    "ModelError", "Origin", "ParsedProfile", "PathRefused", "Problem", "Propellor", "SimBody",
+    "SimJoint", "SimModel", "SimThruster", "SimWing", "Thrust", "Transmission", "TransplantReport",
+    "Visual", "Wing", "classify_profile", "matrix_rpy", "resolve_reference", "rpy_matrix", "transplant",
+]

@@ -1,0 +1,129 @@
+"""Semantic checks of a document: each finding a :class:`Problem` with a severity.
+
+Errors stop a simulation or an export from being trusted (``wingstudio check`` exits non-zero);
+warnings are shown and the model still loads.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from typing import TYPE_CHECKING
+
+from .paths import PathRefused
+from .views import Problem, Propellor, Thrust, Wing, classify_profile
+
+if TYPE_CHECKING:
+    from .document import Document
+
+
+def check(doc: Document) -> list[Problem]:
+    out = doc.read_problems()
+    f = doc.file
+
+    def add(severity: str, element: str, message: str) -> None:
+        out.append(Problem(severity, message, element, f))
+
+    links = {link.name for link in doc.links}
+    for what, names in (("link", [x.name for x in doc.links]), ("joint", [x.name for x in doc.joints]),
+                        ("force_element", [x.name for x in doc.force_elements])):
+        for name, n in Counter(names).items():
+            if n > 1:
+                add("error", f"{what} '{name}'", f"the name is used {n} times; names must be unique")
+    for link in doc.links:
+        if link.inertial is None:
+            add("warning", f"link '{link.name}'", "no <inertial>: the link is massless in simulation")
+        for v in link.visuals:
+            if v.geometry.kind == "mesh":
+                _mesh(doc, v.geometry.filename, f"link '{link.name}' visual {v.index}", add)
+        for c in link.collisions:
+            if c.geometry.kind == "mesh":
+                _mesh(doc, c.geometry.filename, f"link '{link.name}' collision {c.index}", add)
+            _sizes(c.geometry, f"link '{link.name}' collision {c.index}", add)
+    _tree(doc, links, add)
+    joints = {j.name for j in doc.joints}
+    for t in doc.transmissions:
+        for j in t.joints:
+            if j not in joints:
+                add("error", f"transmission '{t.name}'", f"names joint {j!r}, which does not exist")
+        if not t.joints:
+            add("error", f"transmission '{t.name}'", "names no joint")
+    for fe in doc.force_elements:
+        where = f"force_element '{fe.name}' <{fe.kind}>"
+        if fe.parent and fe.parent not in links:
+            add("error", where, f"parent {fe.parent!r} is not a link of this model")
+        if isinstance(fe, Wing):
+            _wing(doc, fe, where, add)
+        elif isinstance(fe, (Thrust, Propellor)):
+            scale = fe.scale_factor if isinstance(fe, Thrust) else fe.scale_factor_thrust
+            if not math.isfinite(scale):
+                add("error", where, f"scale factor is not finite: {scale}")
+    return out
+
+
+def _mesh(doc: Document, filename: str | None, where: str, add) -> None:
+    if not filename:
+        return
+    try:
+        path = doc.resolve(filename)
+    except PathRefused as exc:
+        add("error", where, f"mesh refused: {exc}")
+        return
+    except ValueError as exc:
+        add("warning", where, f"mesh {filename!r}: {exc}")
+        return
+    if not path.is_file():
+        add("warning", where, f"mesh {filename!r} not found (looked for {path}); it is not drawn")
+
+
+def _sizes(g, where: str, add) -> None:
+    values = {"box": g.size or (), "sphere": (g.radius,), "cylinder": (g.radius, g.length)}.get(g.kind, ())
+    if any(v is None or not math.isfinite(v) or v <= 0 for v in values):
+        add("error", where, f"{g.kind} sizes must be positive and finite, got {values}")
+
+
+def _wing(doc: Document, w: Wing, where: str, add) -> None:
+    for label, value in (("chord", w.chord_m), ("span", w.span_m), ("nominal_speed", w.nominal_speed_mps)):
+        if not math.isfinite(value) or value <= 0:
+            add("error", where, f"{label} must be positive and finite, got {value}")
+    if not (math.isfinite(w.stall_angle_deg) and 0 < w.stall_angle_deg <= 181):
+        add("error", where, f"stall_angle must be in (0°, 181°], got {w.stall_angle_deg}")
+    if w.origin.has_rotation:
+        add("warning", where, f"the wing carries a rotation rpy={w.origin.rpy}; it is honoured, "
+            "but the editor moves wings by translation only")
+    if w.kind == "wing_with_control_surface":
+        c = w.control_surface_chord_m
+        if c is None or not math.isfinite(c) or c <= 0:
+            add("error", where, f"control_surface_chord must be positive and finite, got {c}")
+    parsed = classify_profile(w.profile)
+    if parsed is None:
+        add("error", where, f"unknown profile {w.profile!r}: use 'flat plate', NACAxxxx, NACAxxxxx, "
+            "or a .dat, .mat or .csv file")
+    elif parsed.kind in ("dat", "mat", "csv"):
+        try:
+            path = doc.resolve(parsed.value)
+        except PathRefused as exc:
+            add("error", where, f"profile refused: {exc}")
+            return
+        except ValueError as exc:
+            add("error", where, f"profile {w.profile!r}: {exc}")
+            return
+        if not path.is_file():
+            add("error", where, f"profile file {w.profile!r} not found (looked for {path})")
+
+
+def _tree(doc: Document, links: set[str], add) -> None:
+    children: dict[str, str] = {}
+    for j in doc.joints:
+        where = f"joint '{j.name}'"
+        for end, name in (("parent", j.parent), ("child", j.child)):
+            if name and name not in links:
+                add("error", where, f"{end} link {name!r} does not exist")
+        if j.child in children:
+            add("error", where, f"link {j.child!r} is the child of two joints ({children[j.child]!r})")
+        children[j.child] = j.name
+        if j.type == "revolute" and j.lower > j.upper:
+            add("error", where, f"limit lower {j.lower} is above upper {j.upper}")
+    roots = [name for name in links if name not in children]
+    if links and len(roots) != 1:
+        add("error", "<robot>", f"the links must form one tree with one root; roots found: {sorted(roots)}")
