@@ -254,7 +254,7 @@ class Document:
 
     # --- edits: force elements ------------------------------------------------------------------
 
-    def update_force_element(self, name: str, **changes: Any) -> ForceElement:
+    def update_force_element(self, name: str, /, **changes: Any) -> ForceElement:
         """Change attributes of a force element by view field name (``chord_m=0.2``,
         ``origin=Origin(...)``, ``parent="Fuselage"``, ``axis=(1, 0, 0)``, ``name=...``).
         Every value is validated first; a refused edit leaves the tree untouched."""

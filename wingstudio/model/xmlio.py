@@ -175,10 +175,12 @@ class SourceMap:
         self.exact = len(spans) == len(nodes)
         self.spans: dict[etree._Element, Span] = {}
         self.state: dict[etree._Element, tuple] = {}
+        self.neighbours: dict[etree._Element, tuple] = {}
         if self.exact:
             for node, span in zip(nodes, spans, strict=True):
                 self.spans[node] = span
                 self.state[node] = _state(node)
+                self.neighbours[node] = (next(iter(node), None), node.getnext())
         self.prefix = text[:start]
         root_span = self.spans.get(root)
         self.suffix = text[root_span.end :] if root_span else "\n"
@@ -222,9 +224,11 @@ class SourceMap:
         """Original text or tail of a node if unchanged, else escaped new text."""
         value = getattr(node, which) or ""
         state = self.state.get(node)
-        if state is not None and node in self.spans:
+        if state is not None:
             original = state[1] if which == "text" else state[2]
-            if (original or "") == value:
+            first, nxt = self.neighbours[node]
+            same_neighbour = (next(iter(node), None) is first) if which == "text" else (node.getnext() is nxt)
+            if (original or "") == value and same_neighbour:
                 return self._source_text(node, which)
         return escape(value)
 
@@ -242,8 +246,6 @@ class SourceMap:
             end = self.spans[parent].close_start
         else:
             end = span.end
-        if end < span.end:  # siblings were reordered; fall back to the parsed value
-            return escape(node.tail or "")
         return self.text[span.end : end]
 
     def _qname(self, node: etree._Element) -> str:
