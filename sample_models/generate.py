@@ -61,6 +61,7 @@ PLANE_BATTERY_KG = 0.075  # 3S 850 mAh LiPo
 PLANE_MOTOR_KG = 0.050  # outrunner with propeller
 
 RUDDER_RPY = (1.5708, 0.0, 0.0)  # Drake's Plane.URDF: the rudder link's y axis points up
+RUDDER_DAT = "n0010.dat"  # UIUC-style name of the shipped NACA 0010 coordinate file
 CLEARANCE_M = 0.002  # gap between parts of different links
 
 COLOURS: dict[str, tuple[float, float, float, float]] = {
@@ -568,7 +569,7 @@ def build_plane() -> Aircraft:
 
     Root frame: the wing panels' hinge line (their quarter chord) at the fuselage centre line.
     NACA 2412 wing panels, all-moving NACA 0009 elevator, all-moving rudder whose section is the
-    shipped ``naca0010.dat``; a nose motor with a thrust element.
+    shipped ``n0010.dat`` (NACA 0010 coordinates); a nose motor with a thrust element.
     """
     wing_chord, panel_span = 0.18, 0.40
     tail_chord, tail_span = 0.10, 0.30
@@ -647,7 +648,7 @@ def build_plane() -> Aircraft:
             "rudder_force",
             "rudder",
             (0.0, fin_span / 2, 0.0),
-            "naca0010.dat",
+            RUDDER_DAT,
             fin_chord,
             fin_span,
             10.0,
@@ -665,7 +666,7 @@ def build_plane() -> Aircraft:
         )
     ]
     plane = Aircraft(
-        "plane", "Wingeron plane", links, joints, wings, thrusters, extra_files={"naca0010.dat": dat.encode()}
+        "plane", "Wingeron plane", links, joints, wings, thrusters, extra_files={RUDDER_DAT: dat.encode()}
     )
     battery = box_part("battery", (0.07, 0.03, 0.022), (0.0, 0.0, 0.0), PLANE_BATTERY_KG, "battery")
     balance(plane, wings[:2], wings[2:3], battery)
