@@ -1,0 +1,108 @@
+"""Record a simulation step by step; write CSV (one row per recorded step) and ``.npz``.
+
+CSV columns: ``t`` (s); ``x, y, z`` the root link origin in world (m); ``roll_deg, pitch_deg,
+yaw_deg`` the root's URDF fixed-axis roll-pitch-yaw (pitch about +y: positive is nose *down*);
+``vx, vy, vz`` the velocity of the root origin in world (m/s); then per wing ``alpha_deg:NAME`` and
+``airspeed:NAME`` (m/s). The ``.npz`` holds the same columns as arrays plus ``q``, ``v`` (DART's
+generalised coordinates), ``u`` (the clamped input) and, per force element, ``force_W:NAME``,
+``moment_W:NAME`` and ``p_WE:NAME`` (N, N·m about the element origin, m; all in world).
+
+Example::
+
+    rec = Recorder(sim)
+    sim.run(2.0, u, recorder=rec)
+    rec.to_csv("traj.csv"); rec.to_npz("traj.npz")
+    rec.column("z")[-1]
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .simulation import Simulation
+
+__all__ = ["Recorder"]
+
+
+class Recorder:
+    """Collects one row per :meth:`record` call (every ``every``-th call when ``every > 1``).
+
+    ``element_loads=False`` skips the per-element world loads (the costliest part of a row).
+    """
+
+    def __init__(self, sim: Simulation, every: int = 1, element_loads: bool = True) -> None:
+        self.sim = sim
+        self.every = max(1, int(every))
+        self.element_loads = element_loads
+        self.columns = ["t", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg", "vx", "vy", "vz"]
+        for name in sim.wing_names:
+            self.columns += [f"alpha_deg:{name}", f"airspeed:{name}"]
+        self._rows: list[list[float]] = []
+        self._q: list[np.ndarray] = []
+        self._v: list[np.ndarray] = []
+        self._u: list[np.ndarray] = []
+        self._loads: dict[str, list[np.ndarray]] = {}
+        self._calls = 0
+
+    def record(self) -> None:
+        """Append the simulation's current state, flow and loads as one row."""
+        self._calls += 1
+        if (self._calls - 1) % self.every:
+            return
+        sim = self.sim
+        X_WB = sim.root_pose()
+        roll, pitch, yaw = (math.degrees(a) for a in sim.root_rpy_rad())
+        v_W = sim._bodies[0].getLinearVelocity()
+        flow = sim.wing_flow()
+        row = [sim.time_s, *X_WB[:3, 3].tolist(), roll, pitch, yaw, *v_W.tolist()]
+        for name in sim.wing_names:
+            alpha, speed = flow[name]
+            row += [math.degrees(alpha), speed]
+        self._rows.append(row)
+        state = sim.state
+        self._q.append(state.q)
+        self._v.append(state.v)
+        self._u.append(sim.input)
+        if self.element_loads:
+            for name, load in sim.element_loads().items():
+                for key, value in (("force_W", load.force_W), ("moment_W", load.moment_W),
+                                   ("p_WE", load.p_WE)):
+                    self._loads.setdefault(f"{key}:{name}", []).append(value)
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    @property
+    def table(self) -> np.ndarray:
+        """The CSV columns as an (n_rows, n_columns) array."""
+        return np.asarray(self._rows, dtype=float).reshape(len(self._rows), len(self.columns))
+
+    def column(self, name: str) -> np.ndarray:
+        if name not in self.columns:
+            raise KeyError(f"no column '{name}'; the columns are {', '.join(self.columns)}")
+        return self.table[:, self.columns.index(name)]
+
+    def to_csv(self, path: str | Path) -> Path:
+        path = Path(path)
+        with path.open("w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(self.columns)
+            for row in self._rows:
+                writer.writerow([repr(float(v)) for v in row])
+        return path
+
+    def to_npz(self, path: str | Path) -> Path:
+        path = Path(path)
+        arrays = {name: self.table[:, k] for k, name in enumerate(self.columns)}
+        arrays["q"] = np.asarray(self._q)
+        arrays["v"] = np.asarray(self._v)
+        arrays["u"] = np.asarray(self._u)
+        arrays["input_names"] = np.asarray(self.sim.input_names, dtype=str)
+        arrays["position_names"] = np.asarray(self.sim.position_names, dtype=str)
+        arrays.update({k: np.asarray(v) for k, v in self._loads.items()})
+        np.savez(path, **arrays)
+        return path
