@@ -20,9 +20,9 @@ def _load(path: str, allow_outside: bool = False) -> Document:
     return Document.load(path, allow_outside=allow_outside)
 
 
-def _print_problems(problems: list[Problem], out=sys.stderr) -> None:
+def _print_problems(problems: list[Problem], out=None) -> None:
     for p in problems:
-        print(str(p), file=out)
+        print(str(p), file=out or sys.stderr)
 
 
 def _fmt(x: float | None, unit: str = "") -> str:
