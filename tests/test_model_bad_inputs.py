@@ -9,16 +9,20 @@ import pytest
 
 from wingstudio.cli import main
 
-LINK = ('<link name="body"><inertial><mass value="1"/>'
-        '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>')
+LINK = (
+    '<link name="body"><inertial><mass value="1"/>'
+    '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>'
+)
 
 
 def robot(body: str, extra_link: bool = True) -> str:
     return f'<?xml version="1.0"?>\n<robot name="bad">\n  {LINK if extra_link else ""}\n  {body}\n</robot>\n'
 
 
-def wing(attrs: str = 'profile="flat plate" chord="0.1" span="0.5" stall_angle="12" nominal_speed="8"',
-         inner: str = '<parent link="body"/><origin xyz="0 0 0" rpy="0 0 0"/>') -> str:
+def wing(
+    attrs: str = 'profile="flat plate" chord="0.1" span="0.5" stall_angle="12" nominal_speed="8"',
+    inner: str = '<parent link="body"/><origin xyz="0 0 0" rpy="0 0 0"/>',
+) -> str:
     return f'<force_element name="w"><wing {attrs}>{inner}</wing></force_element>'
 
 
@@ -45,62 +49,152 @@ CASES = {
     "external_dtd": (EXTERNAL_DTD, 2, ["external_dtd.urdf", "DTD"]),
     "not_a_robot": ('<?xml version="1.0"?><model name="x"/>', 1, ["<model>", "<robot>"]),
     "no_parent": (robot(wing(inner='<origin xyz="0 0 0"/>')), 1, ["force_element 'w'", "parent"]),
-    "nan_chord": (robot(wing('profile="flat plate" chord="nan" span="0.5" stall_angle="12" nominal_speed="8"')),
-                  1, ["force_element 'w'", "chord"]),
-    "negative_chord": (robot(wing('profile="flat plate" chord="-0.1" span="0.5" stall_angle="12" nominal_speed="8"')),
-                       1, ["force_element 'w'", "chord must be positive"]),
-    "text_chord": (robot(wing('profile="flat plate" chord="wide" span="0.5" stall_angle="12" nominal_speed="8"')),
-                   1, ["force_element 'w'", "'wide' is not a number"]),
-    "unknown_profile": (robot(wing('profile="banana" chord="0.1" span="0.5" stall_angle="12" nominal_speed="8"')),
-                        1, ["force_element 'w'", "unknown profile"]),
-    "naca_3_digit": (robot(wing('profile="NACA012" chord="0.1" span="0.5" stall_angle="12" nominal_speed="8"')),
-                     1, ["force_element 'w'", "unknown profile 'NACA012'"]),
-    "stall_200": (robot(wing('profile="flat plate" chord="0.1" span="0.5" stall_angle="200" nominal_speed="8"')),
-                  1, ["force_element 'w'", "stall_angle"]),
-    "missing_chord": (robot(wing('profile="flat plate" span="0.5" stall_angle="12" nominal_speed="8"')),
-                      1, ["force_element 'w'", "missing attribute 'chord'"]),
-    "non_numeric_xyz": (robot(wing(inner='<parent link="body"/><origin xyz="0 zero 0"/>')),
-                        1, ["force_element 'w' <wing> <origin>", "xyz"]),
-    "two_number_xyz": (robot(wing(inner='<parent link="body"/><origin xyz="0 0"/>')),
-                       1, ["<origin>", "needs 3 numbers"]),
+    "nan_chord": (
+        robot(wing('profile="flat plate" chord="nan" span="0.5" stall_angle="12" nominal_speed="8"')),
+        1,
+        ["force_element 'w'", "chord"],
+    ),
+    "negative_chord": (
+        robot(wing('profile="flat plate" chord="-0.1" span="0.5" stall_angle="12" nominal_speed="8"')),
+        1,
+        ["force_element 'w'", "chord must be positive"],
+    ),
+    "text_chord": (
+        robot(wing('profile="flat plate" chord="wide" span="0.5" stall_angle="12" nominal_speed="8"')),
+        1,
+        ["force_element 'w'", "'wide' is not a number"],
+    ),
+    "unknown_profile": (
+        robot(wing('profile="banana" chord="0.1" span="0.5" stall_angle="12" nominal_speed="8"')),
+        1,
+        ["force_element 'w'", "unknown profile"],
+    ),
+    "naca_3_digit": (
+        robot(wing('profile="NACA012" chord="0.1" span="0.5" stall_angle="12" nominal_speed="8"')),
+        1,
+        ["force_element 'w'", "unknown profile 'NACA012'"],
+    ),
+    "stall_200": (
+        robot(wing('profile="flat plate" chord="0.1" span="0.5" stall_angle="200" nominal_speed="8"')),
+        1,
+        ["force_element 'w'", "stall_angle"],
+    ),
+    "missing_chord": (
+        robot(wing('profile="flat plate" span="0.5" stall_angle="12" nominal_speed="8"')),
+        1,
+        ["force_element 'w'", "missing attribute 'chord'"],
+    ),
+    "non_numeric_xyz": (
+        robot(wing(inner='<parent link="body"/><origin xyz="0 zero 0"/>')),
+        1,
+        ["force_element 'w' <wing> <origin>", "xyz"],
+    ),
+    "two_number_xyz": (
+        robot(wing(inner='<parent link="body"/><origin xyz="0 0"/>')),
+        1,
+        ["<origin>", "needs 3 numbers"],
+    ),
     "parent_not_a_link": (robot(wing(inner='<parent link="Ghost"/>')), 1, ["force_element 'w'", "'Ghost'"]),
-    "mesh_escapes": (robot('<link name="m"><visual><geometry><mesh filename="../../../etc/passwd"/></geometry>'
-                           '</visual></link><joint name="j" type="fixed"><parent link="body"/><child link="m"/></joint>'),
-                     1, ["link 'm' visual 0", "outside the model folder"]),
-    "missing_mesh": (robot('<link name="m"><visual><geometry><mesh filename="meshes/none.stl"/></geometry>'
-                           '</visual><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" '
-                           'izz="1"/></inertial></link><joint name="j" type="fixed"><parent link="body"/>'
-                           '<child link="m"/></joint>'),
-                     0, ["link 'm' visual 0", "meshes/none.stl", "not found"]),
-    "profile_file_missing": (robot(wing('profile="nothere.dat" chord="0.1" span="0.5" stall_angle="12" nominal_speed="8"')),
-                             1, ["force_element 'w'", "nothere.dat", "not found"]),
-    "profile_escapes": (robot(wing('profile="/etc/hosts.dat" chord="0.1" span="0.5" stall_angle="12" nominal_speed="8"')),
-                        1, ["force_element 'w'", "outside the model folder"]),
+    "mesh_escapes": (
+        robot(
+            '<link name="m"><visual><geometry><mesh filename="../../../etc/passwd"/></geometry>'
+            '</visual></link><joint name="j" type="fixed"><parent link="body"/><child link="m"/></joint>'
+        ),
+        1,
+        ["link 'm' visual 0", "outside the model folder"],
+    ),
+    "missing_mesh": (
+        robot(
+            '<link name="m"><visual><geometry><mesh filename="meshes/none.stl"/></geometry>'
+            '</visual><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" '
+            'izz="1"/></inertial></link><joint name="j" type="fixed"><parent link="body"/>'
+            '<child link="m"/></joint>'
+        ),
+        0,
+        ["link 'm' visual 0", "meshes/none.stl", "not found"],
+    ),
+    "profile_file_missing": (
+        robot(wing('profile="nothere.dat" chord="0.1" span="0.5" stall_angle="12" nominal_speed="8"')),
+        1,
+        ["force_element 'w'", "nothere.dat", "not found"],
+    ),
+    "profile_escapes": (
+        robot(wing('profile="/etc/hosts.dat" chord="0.1" span="0.5" stall_angle="12" nominal_speed="8"')),
+        1,
+        ["force_element 'w'", "outside the model folder"],
+    ),
     "duplicate_links": (robot(LINK), 1, ["link 'body'", "used 2 times"]),
-    "transmission_missing_joint": (robot('<transmission name="t" type="SimpleTransmission"><joint name="nojoint"/>'
-                                         '</transmission>'), 1, ["transmission 't'", "'nojoint'"]),
-    "axis_not_unit": (robot('<force_element name="p"><thrust scale_factor="1"><parent link="body"/>'
-                            '<origin xyz="0 0 0"/><axis xyz="2 0 0"/></thrust></force_element>'),
-                      0, ["force_element 'p' <thrust> <axis>", "normalised"]),
-    "zero_axis": (robot('<force_element name="p"><thrust><parent link="body"/><axis xyz="0 0 0"/></thrust>'
-                        '</force_element>'), 1, ["force_element 'p'", "zero vector"]),
-    "negative_mass": (robot('<link name="n"><inertial><mass value="-1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" '
-                            'iyz="0" izz="1"/></inertial></link><joint name="j" type="fixed"><parent link="body"/>'
-                            '<child link="n"/></joint>'), 1, ["link 'n' <mass>", "positive"]),
-    "no_inertial": (robot('<link name="n"/><joint name="j" type="revolute"><parent link="body"/><child link="n"/>'
-                          '<axis xyz="0 1 0"/></joint>'), 0, ["link 'n'", "no <inertial>"]),
-    "joint_missing_child": (robot('<joint name="j" type="revolute"><parent link="body"/><child link="nolink"/>'
-                                  '</joint>'), 1, ["joint 'j'", "'nolink' does not exist"]),
+    "transmission_missing_joint": (
+        robot('<transmission name="t" type="SimpleTransmission"><joint name="nojoint"/></transmission>'),
+        1,
+        ["transmission 't'", "'nojoint'"],
+    ),
+    "axis_not_unit": (
+        robot(
+            '<force_element name="p"><thrust scale_factor="1"><parent link="body"/>'
+            '<origin xyz="0 0 0"/><axis xyz="2 0 0"/></thrust></force_element>'
+        ),
+        0,
+        ["force_element 'p' <thrust> <axis>", "normalised"],
+    ),
+    "zero_axis": (
+        robot(
+            '<force_element name="p"><thrust><parent link="body"/><axis xyz="0 0 0"/></thrust>'
+            "</force_element>"
+        ),
+        1,
+        ["force_element 'p'", "zero vector"],
+    ),
+    "negative_mass": (
+        robot(
+            '<link name="n"><inertial><mass value="-1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" '
+            'iyz="0" izz="1"/></inertial></link><joint name="j" type="fixed"><parent link="body"/>'
+            '<child link="n"/></joint>'
+        ),
+        1,
+        ["link 'n' <mass>", "positive"],
+    ),
+    "no_inertial": (
+        robot(
+            '<link name="n"/><joint name="j" type="revolute"><parent link="body"/><child link="n"/>'
+            '<axis xyz="0 1 0"/></joint>'
+        ),
+        0,
+        ["link 'n'", "no <inertial>"],
+    ),
+    "joint_missing_child": (
+        robot('<joint name="j" type="revolute"><parent link="body"/><child link="nolink"/></joint>'),
+        1,
+        ["joint 'j'", "'nolink' does not exist"],
+    ),
     "two_roots": (robot(LINK.replace("body", "other")), 1, ["<robot>", "one root"]),
-    "rotated_wing": (robot(wing(inner='<parent link="body"/><origin xyz="0 0 0" rpy="1.5707 0 0"/>')),
-                     0, ["force_element 'w'", "rotation"]),
-    "bad_thrust_limits": (robot('<force_element name="p"><thrust lower_limit="5" upper_limit="1"><parent link="body"/>'
-                                '</thrust></force_element>'), 1, ["force_element 'p'", "lower_limit"]),
-    "unknown_param": (robot(wing('profile="flat plate" chord="$c" span="0.5" stall_angle="12" nominal_speed="8"')),
-                      1, ["force_element 'w'", "unknown parameter"]),
-    "unknown_mesh_scheme": (robot('<link name="m"><visual><geometry><mesh filename="http://x.invalid/a.stl"/>'
-                                  '</geometry></visual></link><joint name="j" type="fixed"><parent link="body"/>'
-                                  '<child link="m"/></joint>'), 0, ["link 'm' visual 0", "unsupported scheme"]),
+    "rotated_wing": (
+        robot(wing(inner='<parent link="body"/><origin xyz="0 0 0" rpy="1.5707 0 0"/>')),
+        0,
+        ["force_element 'w'", "rotation"],
+    ),
+    "bad_thrust_limits": (
+        robot(
+            '<force_element name="p"><thrust lower_limit="5" upper_limit="1"><parent link="body"/>'
+            "</thrust></force_element>"
+        ),
+        1,
+        ["force_element 'p'", "lower_limit"],
+    ),
+    "unknown_param": (
+        robot(wing('profile="flat plate" chord="$c" span="0.5" stall_angle="12" nominal_speed="8"')),
+        1,
+        ["force_element 'w'", "unknown parameter"],
+    ),
+    "unknown_mesh_scheme": (
+        robot(
+            '<link name="m"><visual><geometry><mesh filename="http://x.invalid/a.stl"/>'
+            '</geometry></visual></link><joint name="j" type="fixed"><parent link="body"/>'
+            '<child link="m"/></joint>'
+        ),
+        0,
+        ["link 'm' visual 0", "unsupported scheme"],
+    ),
 }
 
 

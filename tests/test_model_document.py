@@ -17,8 +17,11 @@ ALL_MODELS = DRAKE_MODELS + sorted(SAMPLES.glob("*/*.urdf"))
 
 
 def _diff(a: str, b: str) -> list[str]:
-    return [ln for ln in difflib.unified_diff(a.splitlines(), b.splitlines(), lineterm="", n=0)
-            if ln[:1] in "+-" and not ln.startswith(("+++", "---"))]
+    return [
+        ln
+        for ln in difflib.unified_diff(a.splitlines(), b.splitlines(), lineterm="", n=0)
+        if ln[:1] in "+-" and not ln.startswith(("+++", "---"))
+    ]
 
 
 def test_sample_models_exist() -> None:
@@ -41,12 +44,21 @@ def test_plane_views_match_the_file() -> None:
     left = doc.force_element("LeftWing_force")
     assert isinstance(left, Wing)
     assert (left.profile, left.chord_m, left.span_m, left.stall_angle_deg, left.nominal_speed_mps) == (
-        "ht23.dat", 0.228, 0.28, 10.0, 10.0)
+        "ht23.dat",
+        0.228,
+        0.28,
+        10.0,
+        10.0,
+    )
     assert left.origin == Origin((-0.01, 0.18, 0.0), (0.0, 0.0, 0.0))
     thrust = doc.force_element("Propellers")
     assert isinstance(thrust, Thrust)
     assert (thrust.scale_factor, thrust.lower_limit, thrust.upper_limit, thrust.axis) == (
-        0.00223, 0.0, 300.0, (1.0, 0.0, 0.0))
+        0.00223,
+        0.0,
+        300.0,
+        (1.0, 0.0, 0.0),
+    )
     fus = doc.link("Fuselage")
     assert fus.inertial is not None and fus.inertial.mass_kg == 0.5476
     assert fus.inertial.inertia[1] == 6.3703e-06
@@ -71,9 +83,15 @@ def test_moving_one_wing_changes_only_its_lines() -> None:
     before = doc.to_string()
     doc.update_force_element("LeftWing_force", origin=Origin((-0.02, 0.19, 0.001)))
     diff = _diff(before, doc.to_string())
-    assert diff == ['-    \t<origin xyz="-.01 .18 0" rpy="0 0 0"/> ',
-                    '+    \t<origin xyz="-0.02 0.19 0.001" rpy="0 0 0"/> ']
-    assert Document.from_string(doc.to_string()).force_element("LeftWing_force").origin.xyz == (-0.02, 0.19, 0.001)
+    assert diff == [
+        '-    \t<origin xyz="-.01 .18 0" rpy="0 0 0"/> ',
+        '+    \t<origin xyz="-0.02 0.19 0.001" rpy="0 0 0"/> ',
+    ]
+    assert Document.from_string(doc.to_string()).force_element("LeftWing_force").origin.xyz == (
+        -0.02,
+        0.19,
+        0.001,
+    )
 
 
 def test_attribute_edit_keeps_the_tag_layout() -> None:
@@ -83,7 +101,8 @@ def test_attribute_edit_keeps_the_tag_layout() -> None:
     diff = _diff(before, doc.to_string())
     assert diff == [
         '-    <wing chord="0.10" nominal_speed="10" profile="flat plate" span=".254" stall_angle="12"> ',
-        '+    <wing chord="0.12" nominal_speed="10" profile="flat plate" span=".254" stall_angle="12"> ']
+        '+    <wing chord="0.12" nominal_speed="10" profile="flat plate" span=".254" stall_angle="12"> ',
+    ]
 
 
 def test_collision_edits_follow_in_views_and_text() -> None:
@@ -119,12 +138,23 @@ def test_force_element_add_remove_rename_parent_axis() -> None:
     assert not [p for p in again.problems if p.severity == "error"]
 
 
-@pytest.mark.parametrize("changes", [
-    {"chord_m": -0.1}, {"chord_m": float("nan")}, {"span_m": 0}, {"stall_angle_deg": 190},
-    {"stall_angle_deg": 0}, {"profile": "NACA123"}, {"profile": "banana"}, {"parent": "Nowhere"},
-    {"origin": Origin((float("nan"), 0, 0))}, {"chord_m": "wide"}, {"no_such_field": 1},
-    {"axis": (0, 0, 0)},
-])
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"chord_m": -0.1},
+        {"chord_m": float("nan")},
+        {"span_m": 0},
+        {"stall_angle_deg": 190},
+        {"stall_angle_deg": 0},
+        {"profile": "NACA123"},
+        {"profile": "banana"},
+        {"parent": "Nowhere"},
+        {"origin": Origin((float("nan"), 0, 0))},
+        {"chord_m": "wide"},
+        {"no_such_field": 1},
+        {"axis": (0, 0, 0)},
+    ],
+)
 def test_invalid_edits_are_refused_and_leave_the_tree(changes: dict) -> None:
     doc = Document.load(PLANE_URDF)
     before, revision = doc.to_string(), doc.revision
@@ -198,7 +228,11 @@ def test_unknown_tags_comments_and_namespace_survive_edits() -> None:
     doc = Document.load(PLANE_URDF)
     doc.add_collision("Fuselage", Geometry.box((0.1, 0.1, 0.1)))
     out = doc.to_string()
-    for keep in ('xmlns="http://drake.mit.edu"', "<!--FORCE ELEMENTS ADDED MANUALLY AFTER SOLIDWORKS EXPORT-->",
-                 '<transmission name="RudderTorque" type="SimpleTransmission" >', "<!-- <sphere radius = \".01\"/> -->"):
+    for keep in (
+        'xmlns="http://drake.mit.edu"',
+        "<!--FORCE ELEMENTS ADDED MANUALLY AFTER SOLIDWORKS EXPORT-->",
+        '<transmission name="RudderTorque" type="SimpleTransmission" >',
+        '<!-- <sphere radius = ".01"/> -->',
+    ):
         assert keep in text and keep in out
     assert "xmlns" not in out.split("<collision>")[2]

@@ -22,8 +22,14 @@ def test_relative_package_and_file_references(tmp_path: Path, monkeypatch: pytes
     (pkg / "meshes").mkdir()
     (pkg / "meshes" / "wing.stl").write_text("solid x\nendsolid x\n")
     base = pkg / "urdf"
-    assert resolve_reference("package://my_plane/meshes/wing.stl", base) == (pkg / "meshes" / "wing.stl").resolve()
-    assert resolve_reference("../meshes/wing.stl", base, allow_outside=True) == (pkg / "meshes" / "wing.stl").resolve()
+    assert (
+        resolve_reference("package://my_plane/meshes/wing.stl", base)
+        == (pkg / "meshes" / "wing.stl").resolve()
+    )
+    assert (
+        resolve_reference("../meshes/wing.stl", base, allow_outside=True)
+        == (pkg / "meshes" / "wing.stl").resolve()
+    )
     with pytest.raises(PathRefused, match="outside the model folder"):
         resolve_reference("../meshes/wing.stl", base)
     assert resolve_reference(f"file://{pkg}/urdf/x.stl", base) == (base / "x.stl").resolve()
@@ -32,7 +38,10 @@ def test_relative_package_and_file_references(tmp_path: Path, monkeypatch: pytes
     other = tmp_path / "elsewhere" / "shared_parts"
     other.mkdir(parents=True)
     monkeypatch.setenv("ROS_PACKAGE_PATH", str(tmp_path / "elsewhere"))
-    assert resolve_reference("package://shared_parts/a.stl", base, allow_outside=True) == (other / "a.stl").resolve()
+    assert (
+        resolve_reference("package://shared_parts/a.stl", base, allow_outside=True)
+        == (other / "a.stl").resolve()
+    )
     with pytest.raises(PathRefused):
         resolve_reference("package://shared_parts/a.stl", base)
     with pytest.raises(ValueError, match="not found"):
@@ -103,8 +112,13 @@ def test_simulation_view_refuses_a_model_with_errors() -> None:
 
 def test_plane_input_order_is_drakes() -> None:
     sim = Document.load(PLANE_URDF).simulation_view()
-    assert [c.name for c in sim.inputs] == ["RightWingJoint", "LeftWingJoint", "ElevatorJoint", "RudderJoint",
-                                            "Propellers"]
+    assert [c.name for c in sim.inputs] == [
+        "RightWingJoint",
+        "LeftWingJoint",
+        "ElevatorJoint",
+        "RudderJoint",
+        "Propellers",
+    ]
     assert (sim.inputs[-1].lower, sim.inputs[-1].upper) == (0.0, 300.0)
 
 
@@ -122,7 +136,9 @@ def _stripped_copy(tmp_path: Path) -> Path:
     for link in doc.links:
         for c in reversed(link.collisions):
             doc.remove_collision(link.name, c.index)
-    text = doc.to_string().replace('xyz="-0.44438 0.00052809 -0.017886"', 'xyz="-0.48438 0.00052809 -0.017886"')
+    text = doc.to_string().replace(
+        'xyz="-0.44438 0.00052809 -0.017886"', 'xyz="-0.48438 0.00052809 -0.017886"'
+    )
     out = folder / "Plane.URDF"
     out.write_text(text)
     return out
@@ -176,7 +192,15 @@ def test_info_on_drakes_plane(capsys) -> None:
     assert "links (5)" in text and "joints (4)" in text and "transmissions (4)" in text
     assert "wings (4)" in text and "thrust (1)" in text
     assert text.count("revolute") == 4
-    for value in ("0.228 m", "0.28 m", "ht23.dat", "0.00223 N/u", "[0, 300]", "0.5476 kg", "(-0.01, 0.18, 0)"):
+    for value in (
+        "0.228 m",
+        "0.28 m",
+        "ht23.dat",
+        "0.00223 N/u",
+        "[0, 300]",
+        "0.5476 kg",
+        "(-0.01, 0.18, 0)",
+    ):
         assert value in text
     assert "PlaneFuselage.obj" in out.err and "not found" in out.err
 

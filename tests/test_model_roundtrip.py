@@ -18,7 +18,9 @@ edit = st.one_of(
     st.tuples(st.just("move"), st.integers(0, 9), xyz),
     st.tuples(st.just("chord"), st.integers(0, 9), positive),
     st.tuples(st.just("stall"), st.integers(0, 9), st.floats(0.5, 181)),
-    st.tuples(st.just("profile"), st.integers(0, 9), st.sampled_from(["flat plate", "NACA2412", "NACA23012"])),
+    st.tuples(
+        st.just("profile"), st.integers(0, 9), st.sampled_from(["flat plate", "NACA2412", "NACA23012"])
+    ),
     st.tuples(st.just("rename"), st.integers(0, 9), name),
     st.tuples(st.just("add_wing"), name, xyz),
     st.tuples(st.just("remove_fe"), st.integers(0, 9)),

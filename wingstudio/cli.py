@@ -11,7 +11,7 @@ import math
 import sys
 from pathlib import Path
 
-from .model import Document, ModelError, Problem, Propellor, Thrust, Wing, transplant
+from .model import Collision, Document, ModelError, Problem, Propellor, Thrust, Wing, transplant
 
 DEFAULT_MODEL = Path(__file__).resolve().parent.parent / "sample_models" / "glider" / "glider.urdf"
 
@@ -37,6 +37,11 @@ def _vec(v: tuple[float, ...]) -> str:
     return "(" + ", ".join(f"{a:.4g}" for a in v) + ")"
 
 
+def _collision_text(c: Collision) -> str:
+    size = _vec(c.geometry.size) if c.geometry.size else ""
+    return f"{c.geometry.kind} {size} at {_vec(c.origin.xyz)}"
+
+
 def _table(title: str, header: list[str], rows: list[list[str]]) -> str:
     if not rows:
         return f"{title}: none\n"
@@ -49,29 +54,89 @@ def _table(title: str, header: list[str], rows: list[list[str]]) -> str:
 def info_text(doc: Document) -> str:
     """The ``wingstudio info`` report of a document."""
     out = [f"model {doc.name!r} from {doc.file}\n"]
-    out.append(_table("links", ["name", "mass", "com", "visuals", "collisions"], [
-        [lk.name, _fmt(lk.inertial.mass_kg if lk.inertial else None, " kg"),
-         _vec(lk.inertial.origin.xyz) if lk.inertial else "-",
-         ", ".join(v.geometry.filename or v.geometry.kind for v in lk.visuals) or "-",
-         "; ".join(f"{c.geometry.kind} {_vec(c.geometry.size) if c.geometry.size else ''} at {_vec(c.origin.xyz)}"
-                   for c in lk.collisions) or "-"]
-        for lk in doc.links]))
-    out.append(_table("joints", ["name", "type", "parent", "child", "xyz", "rpy", "axis", "limits"], [
-        [j.name, j.type, j.parent, j.child, _vec(j.origin.xyz), _vec(j.origin.rpy), _vec(j.axis),
-         f"[{_fmt(j.lower)}, {_fmt(j.upper)}]"] for j in doc.joints]))
-    out.append(_table("transmissions", ["name", "type", "joints", "actuators"], [
-        [t.name, t.type, ", ".join(t.joints), ", ".join(t.actuators)] for t in doc.transmissions]))
+    out.append(
+        _table(
+            "links",
+            ["name", "mass", "com", "visuals", "collisions"],
+            [
+                [
+                    lk.name,
+                    _fmt(lk.inertial.mass_kg if lk.inertial else None, " kg"),
+                    _vec(lk.inertial.origin.xyz) if lk.inertial else "-",
+                    ", ".join(v.geometry.filename or v.geometry.kind for v in lk.visuals) or "-",
+                    "; ".join(_collision_text(c) for c in lk.collisions) or "-",
+                ]
+                for lk in doc.links
+            ],
+        )
+    )
+    out.append(
+        _table(
+            "joints",
+            ["name", "type", "parent", "child", "xyz", "rpy", "axis", "limits"],
+            [
+                [
+                    j.name,
+                    j.type,
+                    j.parent,
+                    j.child,
+                    _vec(j.origin.xyz),
+                    _vec(j.origin.rpy),
+                    _vec(j.axis),
+                    f"[{_fmt(j.lower)}, {_fmt(j.upper)}]",
+                ]
+                for j in doc.joints
+            ],
+        )
+    )
+    out.append(
+        _table(
+            "transmissions",
+            ["name", "type", "joints", "actuators"],
+            [[t.name, t.type, ", ".join(t.joints), ", ".join(t.actuators)] for t in doc.transmissions],
+        )
+    )
     wings = [f for f in doc.force_elements if isinstance(f, Wing)]
-    out.append(_table("wings", ["name", "kind", "parent", "profile", "chord", "span", "stall", "speed", "xyz", "rpy"], [
-        [w.name, w.kind, w.parent, w.profile, _fmt(w.chord_m, " m"), _fmt(w.span_m, " m"),
-         _fmt(w.stall_angle_deg, " deg"), _fmt(w.nominal_speed_mps, " m/s"), _vec(w.origin.xyz), _vec(w.origin.rpy)]
-        for w in wings]))
+    out.append(
+        _table(
+            "wings",
+            ["name", "kind", "parent", "profile", "chord", "span", "stall", "speed", "xyz", "rpy"],
+            [
+                [
+                    w.name,
+                    w.kind,
+                    w.parent,
+                    w.profile,
+                    _fmt(w.chord_m, " m"),
+                    _fmt(w.span_m, " m"),
+                    _fmt(w.stall_angle_deg, " deg"),
+                    _fmt(w.nominal_speed_mps, " m/s"),
+                    _vec(w.origin.xyz),
+                    _vec(w.origin.rpy),
+                ]
+                for w in wings
+            ],
+        )
+    )
     thrusters = [f for f in doc.force_elements if isinstance(f, (Thrust, Propellor))]
-    out.append(_table("thrust", ["name", "kind", "parent", "scale", "limits", "xyz", "axis"], [
-        [t.name, t.kind, t.parent,
-         _fmt(t.scale_factor if isinstance(t, Thrust) else t.scale_factor_thrust, " N/u"),
-         f"[{_fmt(t.lower_limit)}, {_fmt(t.upper_limit)}]", _vec(t.origin.xyz), _vec(t.axis)]
-        for t in thrusters]))
+    out.append(
+        _table(
+            "thrust",
+            ["name", "kind", "parent", "scale", "limits", "xyz", "axis"],
+            [
+                [
+                    t.name,
+                    t.kind,
+                    t.parent,
+                    _fmt(t.scale_factor if isinstance(t, Thrust) else t.scale_factor_thrust, " N/u"),
+                    f"[{_fmt(t.lower_limit)}, {_fmt(t.upper_limit)}]",
+                    _vec(t.origin.xyz),
+                    _vec(t.axis),
+                ]
+                for t in thrusters
+            ],
+        )
+    )
     return "\n".join(out)
 
 
@@ -103,7 +168,9 @@ def cmd_export(args: argparse.Namespace) -> int:
 def cmd_transplant(args: argparse.Namespace) -> int:
     out = Path(args.output).resolve()
     if out in (Path(args.old).resolve(), Path(args.new).resolve()):
-        print(f"error: {out}: transplant writes a new file; it never edits its inputs in place", file=sys.stderr)
+        print(
+            f"error: {out}: transplant writes a new file; it never edits its inputs in place", file=sys.stderr
+        )
         return 2
     old = _load(args.old, args.allow_outside)
     new = _load(args.new, args.allow_outside)
@@ -141,11 +208,16 @@ def build_parser() -> argparse.ArgumentParser:
     def model_cmd(name: str, help_: str, fn, model_default: bool = False) -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=help_)
         if model_default:
-            sp.add_argument("model", nargs="?", default=str(DEFAULT_MODEL), help="URDF file (default: sample glider)")
+            sp.add_argument(
+                "model", nargs="?", default=str(DEFAULT_MODEL), help="URDF file (default: sample glider)"
+            )
         else:
             sp.add_argument("model", help="URDF file")
-        sp.add_argument("--allow-outside", action="store_true",
-                        help="allow mesh and profile paths outside the model's folder")
+        sp.add_argument(
+            "--allow-outside",
+            action="store_true",
+            help="allow mesh and profile paths outside the model's folder",
+        )
         sp.set_defaults(fn=fn)
         return sp
 

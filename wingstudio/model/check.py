@@ -25,8 +25,11 @@ def check(doc: Document) -> list[Problem]:
         out.append(Problem(severity, message, element, f))
 
     links = {link.name for link in doc.links}
-    for what, names in (("link", [x.name for x in doc.links]), ("joint", [x.name for x in doc.joints]),
-                        ("force_element", [x.name for x in doc.force_elements])):
+    for what, names in (
+        ("link", [x.name for x in doc.links]),
+        ("joint", [x.name for x in doc.joints]),
+        ("force_element", [x.name for x in doc.force_elements]),
+    ):
         for name, n in Counter(names).items():
             if n > 1:
                 add("error", f"{what} '{name}'", f"the name is used {n} times; names must be unique")
@@ -89,16 +92,24 @@ def _wing(doc: Document, w: Wing, where: str, add) -> None:
     if not (math.isfinite(w.stall_angle_deg) and 0 < w.stall_angle_deg <= 181):
         add("error", where, f"stall_angle must be in (0°, 181°], got {w.stall_angle_deg}")
     if w.origin.has_rotation:
-        add("warning", where, f"the wing carries a rotation rpy={w.origin.rpy}; it is honoured, "
-            "but the editor moves wings by translation only")
+        add(
+            "warning",
+            where,
+            f"the wing carries a rotation rpy={w.origin.rpy}; it is honoured, "
+            "but the editor moves wings by translation only",
+        )
     if w.kind == "wing_with_control_surface":
         c = w.control_surface_chord_m
         if c is None or not math.isfinite(c) or c <= 0:
             add("error", where, f"control_surface_chord must be positive and finite, got {c}")
     parsed = classify_profile(w.profile)
     if parsed is None:
-        add("error", where, f"unknown profile {w.profile!r}: use 'flat plate', NACAxxxx, NACAxxxxx, "
-            "or a .dat, .mat or .csv file")
+        add(
+            "error",
+            where,
+            f"unknown profile {w.profile!r}: use 'flat plate', NACAxxxx, NACAxxxxx, "
+            "or a .dat, .mat or .csv file",
+        )
     elif parsed.kind in ("dat", "mat", "csv"):
         try:
             path = doc.resolve(parsed.value)

@@ -64,19 +64,33 @@ _PROPELLOR_ATTRS = {
     "visual_geometry": "visual_geometry",
     "visual_diameter_m": "visual_diameter",
 }
-ATTRS = {"wing": _WING_ATTRS, "wing_with_control_surface": _WING_ATTRS, "thrust": _THRUST_ATTRS,
-         "propellor": _PROPELLOR_ATTRS}
+ATTRS = {
+    "wing": _WING_ATTRS,
+    "wing_with_control_surface": _WING_ATTRS,
+    "thrust": _THRUST_ATTRS,
+    "propellor": _PROPELLOR_ATTRS,
+}
 _POSITIVE = {"chord_m", "span_m", "nominal_speed_mps", "control_surface_chord_m", "visual_diameter_m"}
 
 
 class Document:
     """A URDF aircraft. The lxml tree is the truth; views are derived from it on demand."""
 
-    def __init__(self, text: str, *, path: Path | None = None, base_dir: Path | None = None,
-                 allow_outside: bool = False, encoding: str = "utf-8") -> None:
+    def __init__(
+        self,
+        text: str,
+        *,
+        path: Path | None = None,
+        base_dir: Path | None = None,
+        allow_outside: bool = False,
+        encoding: str = "utf-8",
+    ) -> None:
         self.path = Path(path) if path is not None else None
-        self.base_dir = Path(base_dir) if base_dir is not None else (
-            self.path.parent if self.path is not None else Path.cwd())
+        self.base_dir = (
+            Path(base_dir)
+            if base_dir is not None
+            else (self.path.parent if self.path is not None else Path.cwd())
+        )
         self.allow_outside = allow_outside
         self.encoding = encoding
         self.file = str(self.path) if self.path is not None else "<string>"
@@ -107,10 +121,19 @@ class Document:
         return cls(text, path=p, allow_outside=allow_outside, encoding=encoding)
 
     @classmethod
-    def from_string(cls, text: str, base_dir: str | os.PathLike[str] | None = None,
-                    path: str | os.PathLike[str] | None = None, allow_outside: bool = False) -> Document:
-        return cls(text, path=Path(path) if path else None,
-                   base_dir=Path(base_dir) if base_dir else None, allow_outside=allow_outside)
+    def from_string(
+        cls,
+        text: str,
+        base_dir: str | os.PathLike[str] | None = None,
+        path: str | os.PathLike[str] | None = None,
+        allow_outside: bool = False,
+    ) -> Document:
+        return cls(
+            text,
+            path=Path(path) if path else None,
+            base_dir=Path(base_dir) if base_dir else None,
+            allow_outside=allow_outside,
+        )
 
     def to_string(self) -> str:
         """The document as text; byte-identical to the input where nothing was edited."""
@@ -292,8 +315,10 @@ class Document:
     def _validate_attr(self, key: str, value: Any, where: str) -> Any:
         if key == "profile":
             if not isinstance(value, str) or classify_profile(value) is None:
-                raise ModelError(f"{where}: unknown profile {value!r}: use 'flat plate', NACAxxxx, "
-                                 "NACAxxxxx, or a .dat, .mat or .csv file")
+                raise ModelError(
+                    f"{where}: unknown profile {value!r}: use 'flat plate', NACAxxxx, "
+                    "NACAxxxxx, or a .dat, .mat or .csv file"
+                )
             return value
         if key == "visual_geometry":
             if not isinstance(value, bool):
@@ -303,8 +328,16 @@ class Document:
             x = float(value)
         except (TypeError, ValueError) as exc:
             raise ModelError(f"{where}: {key} must be a number, got {value!r}") from exc
-        if math.isnan(x) or (key not in ("lower_limit", "upper_limit", "control_surface_min_deflection_rad",
-                                         "control_surface_max_deflection_rad") and not math.isfinite(x)):
+        if math.isnan(x) or (
+            key
+            not in (
+                "lower_limit",
+                "upper_limit",
+                "control_surface_min_deflection_rad",
+                "control_surface_max_deflection_rad",
+            )
+            and not math.isfinite(x)
+        ):
             raise ModelError(f"{where}: {key} must be finite, got {value!r}")
         if key in _POSITIVE and x <= 0:
             raise ModelError(f"{where}: {key} must be positive, got {value!r}")
@@ -315,7 +348,8 @@ class Document:
     def _validate_special(self, key: str, value: Any, where: str, kind: str, name: str) -> Any:
         if key == "origin":
             if not isinstance(value, Origin) or not all(
-                    math.isfinite(float(v)) for v in (*value.xyz, *value.rpy)):
+                math.isfinite(float(v)) for v in (*value.xyz, *value.rpy)
+            ):
                 raise ModelError(f"{where}: origin must be an Origin with finite xyz and rpy")
             return value
         if key == "parent":
@@ -340,10 +374,13 @@ class Document:
             raise ModelError(f"{where}: a force element named {new!r} exists already")
         return new
 
-    def _check_limits(self, body: etree._Element, table: dict[str, str], plan: dict[str, Any],
-                      where: str) -> None:
-        for lo_key, hi_key in (("lower_limit", "upper_limit"),
-                               ("control_surface_min_deflection_rad", "control_surface_max_deflection_rad")):
+    def _check_limits(
+        self, body: etree._Element, table: dict[str, str], plan: dict[str, Any], where: str
+    ) -> None:
+        for lo_key, hi_key in (
+            ("lower_limit", "upper_limit"),
+            ("control_surface_min_deflection_rad", "control_surface_max_deflection_rad"),
+        ):
             if lo_key not in table or (lo_key not in plan and hi_key not in plan):
                 continue
             current = {f: getattr(self._view_of(body), f, None) for f in (lo_key, hi_key)}
@@ -370,8 +407,9 @@ class Document:
         kind = view.kind
         table = ATTRS[kind]
         values = {k: getattr(view, k) for k in table}
-        values = {k: v for k, v in values.items() if v is not None and not (
-            isinstance(v, float) and math.isinf(v))}
+        values = {
+            k: v for k, v in values.items() if v is not None and not (isinstance(v, float) and math.isinf(v))
+        }
         for k, v in values.items():
             values[k] = self._validate_attr(k, v, where)
         self._validate_special("name", view.name, where, kind, "")
@@ -410,8 +448,11 @@ class Document:
         origin = origin or Origin()
         self._validate_special("origin", origin, where, "collision", "")
         existing = list(reader.children(node, "collision"))
-        anchor = existing[-1] if existing else (list(reader.children(node))[-1]
-                                                if len(list(reader.children(node))) else None)
+        anchor = (
+            existing[-1]
+            if existing
+            else (list(reader.children(node))[-1] if len(list(reader.children(node))) else None)
+        )
         col = etree.Element(self._tag("collision"))
         o = etree.SubElement(col, self._tag("origin"))
         o.set("xyz", _vec(origin.xyz))
@@ -422,8 +463,9 @@ class Document:
         self._changed()
         return len(existing)
 
-    def update_collision(self, link: str, index: int, geometry: Geometry | None = None,
-                         origin: Origin | None = None) -> None:
+    def update_collision(
+        self, link: str, index: int, geometry: Geometry | None = None, origin: Origin | None = None
+    ) -> None:
         node = self._collision_node(link, index)
         where = f"{self.file}: link {link!r} collision {index}"
         if geometry is not None:
@@ -544,8 +586,9 @@ def _pretty(el: etree._Element, indent: str, step: str = "  ") -> None:
         c.tail = "\n" + indent + (step if i < len(kids) - 1 else "")
 
 
-def _insert_indented(parent: etree._Element, new: etree._Element, after: etree._Element | None,
-                     first: bool = False) -> None:
+def _insert_indented(
+    parent: etree._Element, new: etree._Element, after: etree._Element | None, first: bool = False
+) -> None:
     """Insert ``new`` into ``parent`` after ``after`` (or at the end, or first), with the
     indentation of its new siblings, touching no other node's text but one whitespace run."""
     child_indent, close_indent = _indent_of(parent)

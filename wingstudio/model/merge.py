@@ -36,8 +36,10 @@ def simulation_view(doc: Document) -> SimModel:
         kids.setdefault(j.parent, []).append(j)
     for j in doc.joints:
         if j.type not in (*MOVING, "fixed"):
-            raise ModelError(f"{doc.file}: joint {j.name!r}: type {j.type!r} cannot be simulated "
-                             "(use revolute, continuous, prismatic or fixed)")
+            raise ModelError(
+                f"{doc.file}: joint {j.name!r}: type {j.type!r} cannot be simulated "
+                "(use revolute, continuous, prismatic or fixed)"
+            )
 
     survivor: dict[str, str] = {root: root}
     X_SL: dict[str, np.ndarray] = {root: np.eye(4)}
@@ -72,8 +74,19 @@ def simulation_view(doc: Document) -> SimModel:
 
     actuated = {jn for t in doc.transmissions for jn in t.joints}
     joints = [
-        SimJoint(j.name, j.type, survivor[j.parent], j.child, X_SL[j.parent] @ j.origin.matrix(),
-                 np.asarray(j.axis, float), j.lower, j.upper, j.effort, j.velocity, j.name in actuated)
+        SimJoint(
+            j.name,
+            j.type,
+            survivor[j.parent],
+            j.child,
+            X_SL[j.parent] @ j.origin.matrix(),
+            np.asarray(j.axis, float),
+            j.lower,
+            j.upper,
+            j.effort,
+            j.velocity,
+            j.name in actuated,
+        )
         for j in sorted((j for j in doc.joints if j.type in MOVING), key=lambda j: order.index(j.child))
     ]
     wings, thrusters = [], []
@@ -94,9 +107,15 @@ def simulation_view(doc: Document) -> SimModel:
         if isinstance(fe, (Thrust, Propellor)):
             inputs.append(InputChannel(fe.name, fe.kind, fe.name, fe.lower_limit, fe.upper_limit))
         elif isinstance(fe, Wing) and fe.takes_input:
-            inputs.append(InputChannel(fe.name, "control_surface", fe.name,
-                                       fe.control_surface_min_deflection_rad or -np.inf,
-                                       fe.control_surface_max_deflection_rad or np.inf))
+            inputs.append(
+                InputChannel(
+                    fe.name,
+                    "control_surface",
+                    fe.name,
+                    fe.control_surface_min_deflection_rad or -np.inf,
+                    fe.control_surface_max_deflection_rad or np.inf,
+                )
+            )
     ordered = [bodies[n] for n in order if n in bodies]
     return SimModel(doc.name, root, ordered, joints, wings, thrusters, inputs, doc.base_dir, doc.problems)
 
@@ -108,8 +127,9 @@ def _add_mass(body: SimBody, m: float, p: np.ndarray, I_p: np.ndarray) -> None:
         return
     com = (body.mass_kg * body.p_BoBcm_B + m * p) / M
 
-    def shift(I: np.ndarray, mass: float, d: np.ndarray) -> np.ndarray:
-        return I + mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    def shift(I_c: np.ndarray, mass: float, d: np.ndarray) -> np.ndarray:
+        """Parallel-axis theorem: inertia about a point d away from the centre of mass."""
+        return I_c + mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
 
     body.I_Bcm_B = shift(body.I_Bcm_B, body.mass_kg, body.p_BoBcm_B - com) + shift(I_p, m, p - com)
     body.p_BoBcm_B = com

@@ -76,8 +76,9 @@ class Reader:
 
     # --- scalars ------------------------------------------------------------------------------
 
-    def number(self, el: etree._Element | None, attr: str, default: float, where: str,
-               required: bool = False) -> float:
+    def number(
+        self, el: etree._Element | None, attr: str, default: float, where: str, required: bool = False
+    ) -> float:
         if el is None or el.get(attr) is None:
             if required:
                 self.problem("error", where, f"missing attribute '{attr}'")
@@ -89,14 +90,16 @@ class Reader:
             self.problem("error", where, f"attribute '{attr}': {exc}")
             return default
 
-    def vector(self, el: etree._Element | None, attr: str, default: tuple[float, ...], where: str
-               ) -> tuple[float, ...]:
+    def vector(
+        self, el: etree._Element | None, attr: str, default: tuple[float, ...], where: str
+    ) -> tuple[float, ...]:
         if el is None or el.get(attr) is None:
             return default
         tokens = el.get(attr, "").split()
         if len(tokens) != len(default):
-            self.problem("error", where, f"attribute '{attr}' needs {len(default)} numbers, "
-                         f"got {el.get(attr)!r}")
+            self.problem(
+                "error", where, f"attribute '{attr}' needs {len(default)} numbers, got {el.get(attr)!r}"
+            )
             return default
         out = []
         for t in tokens:
@@ -180,8 +183,11 @@ class Reader:
         if kind == "sphere":
             return Geometry("sphere", radius=self.number(shape, "radius", 0.0, w, required=True))
         if kind == "cylinder":
-            return Geometry("cylinder", radius=self.number(shape, "radius", 0.0, w, required=True),
-                            length=self.number(shape, "length", 0.0, w, required=True))
+            return Geometry(
+                "cylinder",
+                radius=self.number(shape, "radius", 0.0, w, required=True),
+                length=self.number(shape, "length", 0.0, w, required=True),
+            )
         if kind == "mesh":
             fn = shape.get("filename")
             if not fn:
@@ -203,8 +209,10 @@ class Reader:
             if not math.isfinite(mass) or mass <= 0:
                 self.problem("error", f"{where} <mass>", f"mass must be positive and finite, got {mass}")
             it = child(i, "inertia")
-            inertia = tuple(self.number(it, k, 0.0, f"{where} <inertia>", required=True)
-                            for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
+            inertia = tuple(
+                self.number(it, k, 0.0, f"{where} <inertia>", required=True)
+                for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+            )
             inertial = Inertial(self.origin(i, where), mass, inertia)  # type: ignore[arg-type]
         visuals = []
         for k, vis in enumerate(children(el, "visual")):
@@ -215,11 +223,17 @@ class Reader:
             if mat is not None:
                 mat_name = mat.get("name")
                 rgba = self._color(mat, w) or self.v.materials.get(mat_name or "")
-            visuals.append(Visual(name, k, self.origin(vis, w), self.geometry(vis, w),
-                                  vis.get("name"), rgba, mat_name))
+            visuals.append(
+                Visual(name, k, self.origin(vis, w), self.geometry(vis, w), vis.get("name"), rgba, mat_name)
+            )
         collisions = [
-            Collision(name, k, self.origin(c, f"{where} collision {k}"),
-                      self.geometry(c, f"{where} collision {k}"), c.get("name"))
+            Collision(
+                name,
+                k,
+                self.origin(c, f"{where} collision {k}"),
+                self.geometry(c, f"{where} collision {k}"),
+                c.get("name"),
+            )
             for k, c in enumerate(children(el, "collision"))
         ]
         return Link(name, inertial, tuple(visuals), tuple(collisions))
@@ -244,10 +258,18 @@ class Reader:
         upper = self.number(lim, "upper", inf if jtype != "revolute" else 0.0, f"{where} <limit>")
         if jtype == "revolute" and (lim is None or (lim.get("lower") is None and lim.get("upper") is None)):
             lower, upper = -inf, inf
-        return Joint(name, jtype, parent.get("link", "") if parent is not None else "",
-                     ch.get("link", "") if ch is not None else "", self.origin(el, where), axis,
-                     lower, upper, self.number(lim, "effort", inf, f"{where} <limit>"),
-                     self.number(lim, "velocity", inf, f"{where} <limit>"))
+        return Joint(
+            name,
+            jtype,
+            parent.get("link", "") if parent is not None else "",
+            ch.get("link", "") if ch is not None else "",
+            self.origin(el, where),
+            axis,
+            lower,
+            upper,
+            self.number(lim, "effort", inf, f"{where} <limit>"),
+            self.number(lim, "velocity", inf, f"{where} <limit>"),
+        )
 
     def _unit(self, axis: tuple[float, ...], where: str) -> tuple[float, float, float]:
         n = math.sqrt(sum(a * a for a in axis))
@@ -261,9 +283,12 @@ class Reader:
     def transmission(self, el: etree._Element) -> Transmission:
         type_el = child(el, "type")
         ttype = el.get("type") or (type_el.text or "").strip() if type_el is not None else el.get("type", "")
-        return Transmission(el.get("name", ""), ttype or "",
-                            tuple(j.get("name", "") for j in children(el, "joint")),
-                            tuple(a.get("name", "") for a in children(el, "actuator")))
+        return Transmission(
+            el.get("name", ""),
+            ttype or "",
+            tuple(j.get("name", "") for j in children(el, "joint")),
+            tuple(a.get("name", "") for a in children(el, "actuator")),
+        )
 
     def force_element(self, el: etree._Element) -> ForceElement | None:
         name = (el.get("name") or "").replace(".", "_")
@@ -286,29 +311,51 @@ class Reader:
         if kind in ("wing", "wing_with_control_surface"):
             cs = kind == "wing_with_control_surface"
             return Wing(
-                name=name, parent=parent, origin=origin, kind=kind,
+                name=name,
+                parent=parent,
+                origin=origin,
+                kind=kind,
                 profile=body.get("profile", ""),
                 chord_m=num(body, "chord", 0.0, where, required=True),
                 span_m=num(body, "span", 0.0, where, required=True),
                 stall_angle_deg=num(body, "stall_angle", 0.0, where, required=True),
                 nominal_speed_mps=num(body, "nominal_speed", 0.0, where, required=True),
                 visual_geometry=self.flag(body, "visual_geometry", True, where),
-                control_surface_chord_m=num(body, "control_surface_chord", 0.0, where, required=True) if cs else None,
-                control_surface_min_deflection_rad=num(body, "control_surface_min_deflection", -math.inf, where) if cs else None,
-                control_surface_max_deflection_rad=num(body, "control_surface_max_deflection", math.inf, where) if cs else None,
+                control_surface_chord_m=num(body, "control_surface_chord", 0.0, where, required=True)
+                if cs
+                else None,
+                control_surface_min_deflection_rad=num(
+                    body, "control_surface_min_deflection", -math.inf, where
+                )
+                if cs
+                else None,
+                control_surface_max_deflection_rad=num(
+                    body, "control_surface_max_deflection", math.inf, where
+                )
+                if cs
+                else None,
             )
-        axis = self._unit(self.vector(child(body, "axis"), "xyz", (1.0, 0.0, 0.0), f"{where} <axis>"),
-                          f"{where} <axis>")
+        axis = self._unit(
+            self.vector(child(body, "axis"), "xyz", (1.0, 0.0, 0.0), f"{where} <axis>"), f"{where} <axis>"
+        )
         lower = num(body, "lower_limit", -math.inf, where)
         upper = num(body, "upper_limit", math.inf, where)
         if lower > upper:
             self.problem("error", where, f"lower_limit {lower} is above upper_limit {upper}")
         if kind == "thrust":
             return Thrust(name, parent, origin, axis, num(body, "scale_factor", 1.0, where), lower, upper)
-        return Propellor(name, parent, origin, axis, num(body, "scale_factor_thrust", 1.0, where),
-                         num(body, "scale_factor_moment", 0.0, where), lower, upper,
-                         self.flag(body, "visual_geometry", True, where),
-                         num(body, "visual_diameter", 0.2, where))
+        return Propellor(
+            name,
+            parent,
+            origin,
+            axis,
+            num(body, "scale_factor_thrust", 1.0, where),
+            num(body, "scale_factor_moment", 0.0, where),
+            lower,
+            upper,
+            self.flag(body, "visual_geometry", True, where),
+            num(body, "visual_diameter", 0.2, where),
+        )
 
 
 def read(root: etree._Element, file: str | Path) -> Views:

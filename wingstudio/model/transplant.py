@@ -44,18 +44,24 @@ class TransplantReport:
         out = []
         for link, n in self.collisions_copied.items():
             replaced = self.collisions_replaced.get(link, 0)
-            out.append(f"link {link!r}: {n} collision(s) copied" + (f", {replaced} replaced" if replaced else ""))
+            out.append(
+                f"link {link!r}: {n} collision(s) copied" + (f", {replaced} replaced" if replaced else "")
+            )
         for name in self.force_elements_copied:
-            out.append(f"force_element {name!r} copied"
-                       + (" (replaced the new file's)" if name in self.force_elements_replaced else ""))
+            out.append(
+                f"force_element {name!r} copied"
+                + (" (replaced the new file's)" if name in self.force_elements_replaced else "")
+            )
         for link in self.unmatched_links:
             out.append(f"NOT COPIED: link {link!r} of the old file is not in the new file")
         for name in self.unmatched_force_elements:
             out.append(f"NOT COPIED: force_element {name!r}: its parent link is not in the new file")
         for m in self.moved_joints:
             rot = " and its rotation changed" if m.rotation_changed else ""
-            out.append(f"MOVED: joint {m.joint!r} (link {m.child_link!r}) moved {m.distance_m * 1000:.1f} mm{rot}; "
-                       "check the elements placed on that link")
+            out.append(
+                f"MOVED: joint {m.joint!r} (link {m.child_link!r}) moved {m.distance_m * 1000:.1f} mm{rot}; "
+                "check the elements placed on that link"
+            )
         return out
 
 
@@ -97,7 +103,9 @@ def transplant(old: Document, new: Document) -> TransplantReport:
         if existing:
             report.collisions_replaced[name or ""] = len(existing)
 
-    new_fe = {(fe.get("name") or "").replace(".", "_"): fe for fe in reader.children(new.root, "force_element")}
+    new_fe = {
+        (fe.get("name") or "").replace(".", "_"): fe for fe in reader.children(new.root, "force_element")
+    }
     anchor = list(new_fe.values())[-1] if new_fe else None
     for fe in reader.children(old.root, "force_element"):
         name = (fe.get("name") or "").replace(".", "_")

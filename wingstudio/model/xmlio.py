@@ -65,7 +65,11 @@ def parse(text: str) -> etree._Element:
     _refuse_doctype(text)
     parser = etree.XMLParser(**_PARSER_OPTIONS)
     try:
-        root = etree.fromstring(text.encode("utf-8"), parser) if _has_decl(text) else etree.fromstring(text, parser)
+        root = (
+            etree.fromstring(text.encode("utf-8"), parser)
+            if _has_decl(text)
+            else etree.fromstring(text, parser)
+        )
     except etree.XMLSyntaxError as exc:
         line = getattr(exc, "lineno", None)
         where = f"line {line}: " if line else ""
@@ -272,7 +276,8 @@ class SourceMap:
                 return "\x00"
             if current[key] == original.get(key):
                 return m.group(0)
-            return f"{m.group(1)}{m.group(0)[len(m.group(1)) : m.start(2) - m.start(1)]}{quoteattr(current[key])}"
+            equals = m.group(0)[len(m.group(1)) : m.start(2) - m.start(1)]  # keeps ' = ' spacing
+            return f"{m.group(1)}{equals}{quoteattr(current[key])}"
 
         head = _ATTR.sub(replace, head)
         head = re.sub(r"\s*\x00", "", head)
