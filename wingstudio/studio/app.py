@@ -1,0 +1,355 @@
+"""The studio application: one viser server, one shared document, every tab editing it.
+
+The scene and the panels live on the server's shared scene and GUI, so every tab sees the same
+document, selection and history, and each edit is broadcast to all of them at once.
+
+Example::
+
+    studio = Studio.open(Path("tests/data/drake/Wingeron/Plane.URDF"), port=8080)
+    studio.select(Selection.force_element("LeftWing_force"))
+    studio.server.sleep_forever()
+
+or from the command line: ``wingstudio serve plane.urdf --port 8080``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import viser
+
+from wingstudio.model import Document, ModelError
+from wingstudio.model.views import Problem, Wing
+
+from . import commands
+from .autosave import Autosave
+from .changes import summarize
+from .coefficients import CoefficientPanel
+from .gizmo import SelectionGizmo
+from .inspector import Inspector
+from .meshes import MeshLibrary, pick_point
+from .scene import SceneView
+from .selection import Selection, all_selections
+from .session import Change, EditSession
+
+LEGEND = """**Convention** (Drake's wing frame):
+x forward (red), y left (green), z up (blue).
+A positive rotation about +y pitches the nose **down**;
+a positive C_m (aerodynamic convention) is nose **up**,
+so the moment on the body is −C_m about +y.
+Wing plates: chord × span, origin at the quarter chord."""
+
+NONE = "(nothing)"
+DEFAULT_MODEL = Path(__file__).resolve().parents[2] / "sample_models" / "glider" / "glider.urdf"
+
+
+class Studio:
+    """The panels, scene and gizmo around an :class:`EditSession` on a viser server."""
+
+    def __init__(self, server: viser.ViserServer, session: EditSession, opened: Document,
+                 autosave: Autosave | None, offer_autosave: bool) -> None:
+        self.server = server
+        self.session = session
+        self.opened = opened
+        self.autosave = autosave
+        self.selection: Selection | None = None
+        self.placing = False
+        self.problems: list[Problem] = []
+        gui = server.gui
+        gui.configure_theme(control_width="large")
+        self.view = SceneView(server.scene, MeshLibrary(), self._clicked)
+        self.problems = self._all_problems(self.view.draw(session.doc, None))
+        scale = self.view.scale_m or 1.0
+        self.gizmo = SelectionGizmo(server.scene, session, self.notify, scale_m=0.25 * scale)
+        self._place_camera(scale)
+
+        with gui.add_folder("Model"):
+            self._model_md = gui.add_markdown(self._model_text())
+            gui.add_markdown(LEGEND)
+        with gui.add_folder("Select and edit"):
+            self._tree = gui.add_dropdown("element", self._tree_options(), initial_value=NONE)
+            self._tree.on_update(self._tree_changed)
+            self._place = gui.add_button("Place on mesh", hint="then click the model's surface")
+            self._place.on_click(self._toggle_place)
+            self._fit = gui.add_button("Fit box to link mesh")
+            self._fit.on_click(self._fit_box)
+            self._mirror = gui.add_button("Mirror y → −y")
+            self._mirror.on_click(lambda e: self._command(e, self._mirror_selected))
+            self._delete = gui.add_button("Delete", color="red")
+            self._delete.on_click(lambda e: self._command(e, self._delete_selected))
+            add_box = gui.add_button("Add collision box")
+            add_box.on_click(lambda e: self._command(e, self._add_box))
+            add_wing = gui.add_button("Add wing")
+            add_wing.on_click(lambda e: self._command(e, self._add_wing))
+            add_thrust = gui.add_button("Add thrust")
+            add_thrust.on_click(lambda e: self._command(e, self._add_thrust))
+            snap = gui.add_number("gizmo snap (m, 0 = off)", 0.0, min=0.0, step=0.001)
+            snap.on_update(lambda e: setattr(self.gizmo, "snap_m", float(snap.value)))
+        self.inspector = Inspector(gui, session, self.notify)
+        self.coefficients = CoefficientPanel(gui, session.doc.base_dir)
+        with gui.add_folder("Document"):
+            self._undo = gui.add_button("Undo")
+            self._undo.on_click(lambda e: self._command(e, self.session.undo))
+            self._redo = gui.add_button("Redo")
+            self._redo.on_click(lambda e: self._command(e, self.session.redo))
+            self._history = gui.add_markdown("")
+            default_name = session.doc.path.name if session.doc.path else "model.urdf"
+            self._export_name = gui.add_text("export as (file name)", default_name)
+            export = gui.add_button("Export URDF")
+            export.on_click(self._export)
+            self._export_md = gui.add_markdown("")
+        with gui.add_folder("View"):
+            for label, attr in (("collisions", "show_collisions"),
+                                ("link frames", "show_link_frames"),
+                                ("joint axes", "show_joint_axes")):
+                self._toggle(label, attr)
+            opacity = gui.add_slider("visual opacity", 0.0, 1.0, 0.05, 1.0)
+            opacity.on_update(lambda e: self._set_view("visual_opacity", float(opacity.value)))
+
+        session.on_change(self._changed)
+        server.scene.on_click()(self._scene_clicked)
+        server.on_client_connect(self._connected)
+        self._refresh_document_panel()
+        self.coefficients.update(session.doc)
+        if offer_autosave:
+            self._offer_autosave()
+
+    @staticmethod
+    def open(model: Path, host: str = "127.0.0.1", port: int = 8080,
+             allow_outside: bool = False) -> Studio:
+        """Load ``model``, start a server and build the studio around it."""
+        doc = Document.load(model, allow_outside=allow_outside)
+        autosave = Autosave.beside(doc.path) if doc.path is not None else None
+        writable = autosave is not None and os.access(autosave.path.parent, os.W_OK)
+        if not writable:
+            autosave = None
+        offer = autosave is not None and autosave.pending(doc.to_string())
+        server = viser.ViserServer(host=host, port=port, label=f"WingStudio: {doc.name}")
+        session = EditSession(doc, autosave)
+        return Studio(server, session, Document.load(model, allow_outside=allow_outside),
+                      autosave, offer)
+
+    # --- selection ------------------------------------------------------------------------------
+
+    def select(self, selection: Selection | None, client: viser.ClientHandle | None = None) -> None:
+        """Select an element (``None`` clears): highlight, inspector, gizmo and plot follow."""
+        with self.session.lock:
+            if selection is not None and selection.resolve(self.session.doc) is None:
+                selection = None
+            self.selection = selection
+            self._tree.value = selection.key if selection is not None else NONE
+            self.view.draw(self.session.doc, selection)
+            self.inspector.show(selection)
+            self.gizmo.attach(selection, self.view.X_WL)
+            if selection is not None and selection.kind == "force_element":
+                self.coefficients.show(selection.name)
+
+    def _clicked(self, selection: Selection, client: viser.ClientHandle | None) -> None:
+        if not self.placing:
+            self.select(selection, client)
+
+    def _tree_changed(self, event: viser.GuiEvent) -> None:
+        if event.client is None:
+            return
+        value = self._tree.value
+        self.select(None if value == NONE else Selection.parse(value), event.client)
+
+    # --- commands -------------------------------------------------------------------------------
+
+    def _command(self, event: viser.GuiEvent, action) -> None:
+        try:
+            action()
+        except ModelError as err:
+            self.notify("Refused", str(err), event.client)
+
+    def _selected(self) -> Selection:
+        if self.selection is None:
+            raise ModelError("select an element first (click it, or pick it in the list)")
+        return self.selection
+
+    def _delete_selected(self) -> None:
+        commands.delete(self.session, self._selected())
+        self.select(None)
+
+    def _mirror_selected(self) -> None:
+        self.select(commands.mirror(self.session, self._selected()))
+
+    def _target_link(self) -> str:
+        if self.selection is None:
+            return self.session.doc.links[0].name
+        return commands.parent_of(self.session, self.selection)
+
+    def _add_box(self) -> None:
+        link = self._target_link()
+        size = 0.1 * (self.view.scale_m or 1.0)
+        index = commands.add_box(self.session, link, size=(size, size, size))
+        self.select(Selection.collision(link, index))
+
+    def _add_wing(self) -> None:
+        self.select(Selection.force_element(commands.add_wing(self.session, self._target_link())))
+
+    def _add_thrust(self) -> None:
+        name = commands.add_thrust(self.session, self._target_link())
+        self.select(Selection.force_element(name))
+
+    def _fit_box(self, event: viser.GuiEvent) -> None:
+        def fit() -> None:
+            link = self._target_link()
+            meshes = self.view.visual_meshes_L.get(link, [])
+            index = commands.fit_box_to_link(self.session, link, meshes)
+            self.select(Selection.collision(link, index))
+
+        self._command(event, fit)
+
+    def _toggle_place(self, event: viser.GuiEvent) -> None:
+        if not self.placing and self.selection is None:
+            self.notify("Place on mesh", "select a collision or force element first", event.client)
+            return
+        self.placing = not self.placing
+        self._place.label = "Cancel placing" if self.placing else "Place on mesh"
+        if self.placing:
+            self.notify("Place on mesh", "click a point of the model's surface", event.client)
+
+    def _scene_clicked(self, event: viser.SceneClickEvent) -> None:
+        if not self.placing or self.selection is None:
+            return
+        hit = pick_point(event.ray_origin, event.ray_direction, self.view.meshes_W())
+        if hit is None:
+            self.notify("Place on mesh", "the click missed the model; try again", event.client)
+            return
+        self.placing = False
+        self._place.label = "Place on mesh"
+        try:
+            commands.place_on_mesh(self.session, self.selection, hit, self.view.X_WL)
+        except ModelError as err:
+            self.notify("Refused", str(err), event.client)
+
+    def _export(self, event: viser.GuiEvent) -> None:
+        name = Path(str(self._export_name.value).strip()).name
+        if not name:
+            self.notify("Export", "give a file name", event.client)
+            return
+        with self.session.lock:
+            doc = self.session.doc
+            target = doc.base_dir / name
+            lines = summarize(self.opened, doc)
+            try:
+                doc.save(target)
+            except (ModelError, OSError) as err:
+                self.notify("Export failed", str(err), event.client)
+                return
+            data = doc.to_bytes()
+            if doc.path is not None and target.resolve() == doc.path.resolve():
+                self.opened = Document.from_string(
+                    doc.to_string(), base_dir=doc.base_dir, path=doc.path
+                )
+                if self.autosave is not None:
+                    self.autosave.discard()
+        summary = "\n".join(f"- {line}" for line in lines) or "- no changes"
+        self._export_md.content = f"**Exported** `{target}`:\n\n{summary}"
+        if event.client is not None:
+            event.client.send_file_download(name, data)
+
+    # --- document changes -----------------------------------------------------------------------
+
+    def _changed(self, change: Change) -> None:
+        doc = self.session.doc
+        if self.selection is not None and self.selection.resolve(doc) is None:
+            self.selection = None
+        self.problems = self._all_problems(self.view.draw(doc, self.selection))
+        self.inspector.selection = self.selection
+        self.inspector.refresh()
+        self._tree.options = self._tree_options()
+        self._tree.value = self.selection.key if self.selection is not None else NONE
+        if not (change.merge_key or "").startswith("gizmo"):
+            self.gizmo.attach(self.selection, self.view.X_WL)
+        self._model_md.content = self._model_text()
+        self._refresh_document_panel()
+        self.coefficients.update(doc)
+
+    def _refresh_document_panel(self) -> None:
+        self._undo.disabled = self.session.undo_label() is None
+        self._redo.disabled = self.session.redo_label() is None
+        self._history.content = (
+            f"undo: {self.session.undo_label() or '—'}  \nredo: {self.session.redo_label() or '—'}"
+            f"  \nrevision {self.session.revision}"
+            + (f"  \nautosave: `{self.autosave.path.name}`" if self.autosave else "")
+        )
+
+    def _offer_autosave(self) -> None:
+        assert self.autosave is not None
+        modal = self.server.gui.add_modal("Unsaved edits found")
+        with modal:
+            self.server.gui.add_markdown(
+                f"`{self.autosave.path.name}` holds edits that were not exported. Restore them?"
+            )
+            restore = self.server.gui.add_button("Restore autosave")
+            discard = self.server.gui.add_button("Discard autosave")
+
+        @restore.on_click
+        def _(event: viser.GuiEvent) -> None:
+            assert self.autosave is not None
+            self.session.replace("restore autosave", self.autosave.read())
+            modal.close()
+
+        @discard.on_click
+        def _(event: viser.GuiEvent) -> None:
+            assert self.autosave is not None
+            self.autosave.discard()
+            modal.close()
+
+    # --- small helpers --------------------------------------------------------------------------
+
+    def notify(self, title: str, body: str, client: viser.ClientHandle | None = None) -> None:
+        """A notification to ``client`` (or to every tab)."""
+        clients = [client] if client is not None else list(self.server.get_clients().values())
+        color = "red" if title in ("Refused", "Export failed") else "blue"
+        for c in clients:
+            c.add_notification(title, body, color=color, auto_close_seconds=8.0)
+
+    def _connected(self, client: viser.ClientHandle) -> None:
+        for p in self.problems:
+            if p.severity in ("error", "warning"):
+                client.add_notification(f"{p.severity}: {p.element}", p.message, color="yellow")
+
+    def _all_problems(self, drawn: list[Problem]) -> list[Problem]:
+        known = self.session.doc.problems
+        seen = {p.element for p in known}
+        return known + [p for p in drawn if p.element not in seen]
+
+    def _model_text(self) -> str:
+        doc = self.session.doc
+        lines = [f"**{doc.name}** — `{doc.file}`"]
+        counts = (f"{len(doc.links)} links, {len(doc.joints)} joints, "
+                  f"{sum(isinstance(f, Wing) for f in doc.force_elements)} wings, "
+                  f"{len(doc.force_elements)} force elements")
+        lines.append(counts)
+        for p in self.problems:
+            lines.append(f"⚠ **{p.severity}** {p.element}: {p.message}")
+        return "\n\n".join(lines)
+
+    def _tree_options(self) -> tuple[str, ...]:
+        return (NONE, *(s.key for s in all_selections(self.session.doc)))
+
+    def _toggle(self, label: str, attr: str) -> None:
+        box = self.server.gui.add_checkbox(label, getattr(self.view, attr))
+        box.on_update(lambda e: self._set_view(attr, bool(box.value)))
+
+    def _set_view(self, attr: str, value: object) -> None:
+        with self.session.lock:
+            setattr(self.view, attr, value)
+            self.view.draw(self.session.doc, self.selection)
+
+    def _place_camera(self, scale: float) -> None:
+        centre = np.mean([X[:3, 3] for X in self.view.X_WL.values()], axis=0)
+        self.server.initial_camera.look_at = tuple(centre)
+        self.server.initial_camera.position = tuple(centre + scale * np.array([0.9, 1.1, 0.8]))
+
+
+def serve(model: str | os.PathLike[str] | None = None, host: str = "127.0.0.1", port: int = 8080,
+          allow_outside: bool = False) -> None:
+    """Start the studio on ``model`` and serve until interrupted (the ``serve`` command)."""
+    studio = Studio.open(Path(model or DEFAULT_MODEL), host=host, port=port, allow_outside=allow_outside)
+    studio.server.sleep_forever()

@@ -1,0 +1,285 @@
+"""The coefficients panel: C_L, C_D and C_M of a wing over ±180° and over the pre-stall range.
+
+Tables are built by :func:`wingstudio.aero.build_table` in a worker process (XFOIL and AVL take
+seconds; the page must not freeze), after the wing's aerodynamic inputs change and have stayed
+unchanged for a moment. A pure move changes no input and rebuilds nothing. Results are kept per
+input set, so undo shows the earlier curves at once.
+
+Example::
+
+    panel = CoefficientPanel(server.gui, base_dir=Path("models"))
+    panel.update(doc)                 # schedules what changed
+    panel.show("LeftWing_force")
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import dataclasses
+import io
+import multiprocessing
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import viser
+
+from wingstudio.model import Document
+from wingstudio.model.views import Wing
+
+from .debounce import Debouncer
+
+NONE = "(no wing)"
+
+
+@dataclasses.dataclass(frozen=True)
+class WingInputs:
+    """Everything a wing's coefficient table depends on (its pose is not among them)."""
+
+    name: str
+    profile: str
+    chord_m: float
+    span_m: float
+    stall_angle_deg: float
+    nominal_speed_mps: float
+    control_surface_chord_m: float | None
+    base_dir: Path
+
+    @staticmethod
+    def of(wing: Wing, base_dir: Path) -> WingInputs:
+        return WingInputs(wing.name, wing.profile, wing.chord_m, wing.span_m,
+                          wing.stall_angle_deg, wing.nominal_speed_mps,
+                          wing.control_surface_chord_m, base_dir)
+
+
+@dataclasses.dataclass(frozen=True)
+class Curves:
+    """A built table sampled for plotting, with what the user must see about how it was made."""
+
+    inputs: WingInputs
+    image: np.ndarray
+    approximate: bool
+    warnings: tuple[str, ...]
+    stages: str
+    files: dict[str, str]
+    seconds: float
+    error: str | None = None
+
+
+def build_curves(inputs: WingInputs, cache_dir: Path | None) -> Curves:
+    """Build the table and draw its plots (runs in the worker process)."""
+    start = time.perf_counter()
+    try:
+        from wingstudio.aero import WingSpec, build_table
+
+        spec = WingSpec(inputs.profile, inputs.chord_m, inputs.span_m, inputs.stall_angle_deg,
+                        inputs.nominal_speed_mps, base_dir=inputs.base_dir, name=inputs.name,
+                        control_surface_chord_m=inputs.control_surface_chord_m)
+        table = build_table(spec, cache_dir=cache_dir)
+    except Exception as err:  # the panel shows any failure of the layer below as text
+        return Curves(inputs, _blank_image(), True, (), "", {}, time.perf_counter() - start,
+                      f"{type(err).__name__}: {err}")
+    provenance = table.provenance
+    warnings = tuple(str(w) for w in _field(provenance, "warnings", ()))
+    approximate = bool(_field(provenance, "approximate", False))
+    image = _plot(table, inputs, approximate, warnings)
+    return Curves(inputs, image, approximate, warnings, _stages_text(provenance),
+                  _files(provenance), time.perf_counter() - start)
+
+
+class CoefficientPanel:
+    """A folder with a wing chooser, the plot, its status and the last program files."""
+
+    def __init__(self, gui: viser.GuiApi, base_dir: Path, debounce_s: float = 0.6,
+                 cache_dir: Path | None = None) -> None:
+        self.base_dir = base_dir
+        self.cache_dir = cache_dir
+        self.generation = 0
+        self._curves: dict[WingInputs, Curves] = {}
+        self._current: dict[str, WingInputs] = {}
+        self._origins: dict[str, tuple[float, float, float]] = {}
+        self._running: set[WingInputs] = set()
+        self._lock = threading.RLock()
+        self._debouncer = Debouncer(debounce_s)
+        self._pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=1, mp_context=multiprocessing.get_context("spawn")
+        )
+        with gui.add_folder("Coefficients"):
+            self._wing = gui.add_dropdown("wing", (NONE,), initial_value=NONE)
+            self._wing.on_update(lambda _: self._display())
+            self._progress = gui.add_progress_bar(100.0, animated=True, visible=False)
+            self._status = gui.add_markdown("No wing selected.")
+            self._image = gui.add_image(_blank_image(), format="png")
+            self._notes = gui.add_markdown("")
+            self._file = gui.add_dropdown("program file", ("(none)",), initial_value="(none)")
+            self._file.on_update(lambda _: self._show_file())
+            self._file_text = gui.add_markdown("")
+
+    def update(self, doc: Document) -> None:
+        """Note the current wings; schedule a rebuild for each wing whose inputs changed."""
+        with self._lock:
+            wings = {w.name: WingInputs.of(w, self.base_dir) for w in doc.wings}
+            self._origins = {w.name: w.origin.xyz for w in doc.wings}
+            changed = [name for name, inputs in wings.items() if self._current.get(name) != inputs]
+            self._current = wings
+            options = (NONE, *wings)
+            if self._wing.options != options:
+                self._wing.options = options
+            if self._wing.value not in wings and wings:
+                self._wing.value = next(iter(wings))
+            for name in changed:
+                self._debouncer.call(name, lambda n=name: self._submit(n))
+            self._display()
+
+    def show(self, wing: str) -> None:
+        with self._lock:
+            if wing in self._current:
+                self._wing.value = wing
+            self._display()
+
+    def wait(self, timeout_s: float = 60.0) -> bool:
+        """Block until no build is pending or running (for tests and benchmarks)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            self._debouncer.flush()
+            with self._lock:
+                if not self._running:
+                    return True
+            time.sleep(0.05)
+        return False
+
+    def _submit(self, name: str) -> None:
+        with self._lock:
+            inputs = self._current.get(name)
+            if inputs is None or inputs in self._curves or inputs in self._running:
+                self._display()
+                return
+            self._running.add(inputs)
+            future = self._pool.submit(build_curves, inputs, self.cache_dir)
+            self._display()
+        future.add_done_callback(lambda f: self._finished(inputs, f))
+
+    def _finished(self, inputs: WingInputs, future: concurrent.futures.Future[Curves]) -> None:
+        with self._lock:
+            self._running.discard(inputs)
+            try:
+                curves = future.result()
+            except Exception as err:  # a crashed worker is shown, then replaced
+                curves = Curves(inputs, _blank_image(), True, (), "", {}, 0.0,
+                                f"worker failed: {type(err).__name__}: {err}")
+                self._pool = concurrent.futures.ProcessPoolExecutor(
+                    max_workers=1, mp_context=multiprocessing.get_context("spawn")
+                )
+            self._curves[inputs] = curves
+            self.generation += 1
+            self._display()
+
+    def _display(self) -> None:
+        with self._lock:
+            name = self._wing.value
+            inputs = self._current.get(name)
+            if inputs is None:
+                self._status.content = "No wing in the model." if not self._current else ""
+                self._progress.visible = False
+                return
+            busy = inputs in self._running or inputs not in self._curves
+            self._progress.visible = busy
+            origin = ", ".join(f"{v:.4g}" for v in self._origins.get(name, (0, 0, 0)))
+            head = (f"**{name}**: {inputs.profile}, chord {inputs.chord_m:g} m, span "
+                    f"{inputs.span_m:g} m, stall {inputs.stall_angle_deg:g}°, "
+                    f"{inputs.nominal_speed_mps:g} m/s; origin ({origin}) m")
+            curves = self._curves.get(inputs)
+            if curves is None:
+                self._status.content = f"{head}  \nregenerating…"
+                return
+            state = "regenerating…" if busy else f"built in {curves.seconds:.1f} s"
+            self._status.content = f"{head}  \n{state} · table {self.generation}"
+            if self._image.image is not curves.image:
+                self._image.image = curves.image
+            self._notes.content = _notes_text(curves)
+            files = ("(none)", *curves.files)
+            if self._file.options != files:
+                self._file.options = files
+            self._show_file()
+
+    def _show_file(self) -> None:
+        with self._lock:
+            inputs = self._current.get(self._wing.value)
+            curves = self._curves.get(inputs) if inputs is not None else None
+            text = curves.files.get(self._file.value) if curves is not None else None
+            self._file_text.content = f"```\n{text[:20000]}\n```" if text else ""
+
+
+def _notes_text(curves: Curves) -> str:
+    if curves.error:
+        return f"**Could not build the table**: {curves.error}"
+    lines = []
+    if curves.approximate:
+        lines.append("**approximate** (a fallback replaced a failed stage)")
+    lines.extend(f"⚠ {w}" for w in curves.warnings)
+    if curves.stages:
+        lines.append(curves.stages)
+    return "  \n".join(lines)
+
+
+def _field(obj: Any, name: str, default: Any) -> Any:
+    if isinstance(obj, dict):
+        return obj.get(name, default)
+    return getattr(obj, name, default)
+
+
+def _stages_text(provenance: Any) -> str:
+    stages = _field(provenance, "stages", ())
+    if isinstance(stages, dict):
+        return "stages: " + ", ".join(f"{k}: {v}" for k, v in stages.items())
+    return "stages: " + ", ".join(str(s) for s in stages) if stages else ""
+
+
+def _files(provenance: Any) -> dict[str, str]:
+    files = _field(provenance, "files", {})
+    return {str(k): str(v) for k, v in dict(files).items()}
+
+
+def _blank_image() -> np.ndarray:
+    return np.full((8, 8, 3), 255, dtype=np.uint8)
+
+
+def _plot(table: Any, inputs: WingInputs, approximate: bool,
+          warnings: tuple[str, ...]) -> np.ndarray:
+    """Two rows of plots (±180° and pre-stall) as an RGB image."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    stall = inputs.stall_angle_deg
+    ranges = ((-180.0, 180.0), (-min(stall + 6.0, 180.0), min(stall + 6.0, 180.0)))
+    fig, axes = plt.subplots(2, 1, figsize=(5.6, 6.2), dpi=100)
+    for ax, (lo, hi) in zip(axes, ranges, strict=True):
+        alpha_deg = np.linspace(lo, hi, 721)
+        alpha = np.radians(alpha_deg)
+        ax.plot(alpha_deg, table.CL(alpha), label="C_L", color="tab:blue")
+        ax.plot(alpha_deg, table.CD(alpha), label="C_D", color="tab:red")
+        ax.plot(alpha_deg, table.CM(alpha), label="C_m (+ nose up)", color="tab:green")
+        for s in (-stall, stall):
+            if lo < s < hi:
+                ax.axvline(s, color="grey", linestyle=":", linewidth=1)
+        ax.axhline(0, color="black", linewidth=0.5)
+        ax.set_xlim(lo, hi)
+        ax.set_xlabel("angle of attack α (deg), positive with air from below")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="lower left", fontsize=8)
+    title = f"{inputs.name}: {inputs.profile}, c={inputs.chord_m:g} m, b={inputs.span_m:g} m"
+    if approximate:
+        title += "  [APPROXIMATE]"
+    axes[0].set_title(title, fontsize=9, color="darkred" if approximate else "black")
+    axes[1].set_title("pre-stall range" + ("  (stall warning)" if warnings else ""), fontsize=9)
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="rgba", dpi=100)
+    width, height = fig.canvas.get_width_height()
+    plt.close(fig)
+    rgba = np.frombuffer(buffer.getvalue(), dtype=np.uint8).reshape(height, width, 4)
+    return np.ascontiguousarray(rgba[:, :, :3])

@@ -1,0 +1,51 @@
+"""Poses: links in the world at zero joint angles (from the joint tree), and mirroring.
+
+Example::
+
+    X_WL = link_poses(doc.links, doc.joints)
+    X_WL["LeftWing"]        # 4×4 pose of link LeftWing in world
+    mirror_origin(Origin((0, 0.2, 0)))   # Origin((0, -0.2, 0))
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from wingstudio.model.views import Joint, Link, Origin
+
+
+def link_poses(links: Sequence[Link], joints: Sequence[Joint]) -> dict[str, np.ndarray]:
+    """``X_WL`` for every link: roots (links that are no joint's child) sit at the identity.
+
+    At zero joint angles a joint's motion is the identity, so ``X_WC = X_WP · X_PJ`` with
+    ``X_PJ`` the joint origin. Links on a cycle or below a missing parent are left at the identity.
+    """
+    by_child = {j.child: j for j in joints}
+    poses: dict[str, np.ndarray] = {}
+
+    def pose(name: str, depth: int) -> np.ndarray:
+        if name in poses:
+            return poses[name]
+        joint = by_child.get(name)
+        if joint is None or depth > len(joints):
+            X = np.eye(4)
+        else:
+            X = pose(joint.parent, depth + 1) @ joint.origin.matrix()
+        poses[name] = X
+        return X
+
+    for link in links:
+        pose(link.name, 0)
+    return poses
+
+
+def mirror_origin(origin: Origin) -> Origin:
+    """The mirror image of a pose in the x-z plane of its parent (y → −y).
+
+    Reflecting a frame and keeping it right-handed negates y and the roll and yaw angles.
+    """
+    x, y, z = origin.xyz
+    roll, pitch, yaw = origin.rpy
+    return Origin((x, -y, z), (-roll, pitch, -yaw))

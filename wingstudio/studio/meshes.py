@@ -1,0 +1,106 @@
+"""Visual meshes: loading through the document's reference resolution, picking and box fitting.
+
+Example::
+
+    library = MeshLibrary()
+    mesh, problem = library.load(doc, visual)      # trimesh in the visual's frame, or a Problem
+    hit = pick_point(ray_origin_W, ray_direction_W, world_meshes)
+    origin, size = fit_box([mesh_in_link_frame])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from wingstudio.model import Document
+from wingstudio.model.views import Origin, Problem, Visual
+
+
+@dataclass(frozen=True)
+class Hit:
+    """Where a ray met a mesh: ``point_W`` and the unit face ``normal_W`` (world), and its link."""
+
+    link: str
+    point_W: np.ndarray
+    normal_W: np.ndarray
+    distance_m: float
+
+
+class MeshLibrary:
+    """Loads visual mesh files once (keyed by path, modification time and scale).
+
+    The meshes returned are shared: callers copy before changing them.
+    """
+
+    def __init__(self) -> None:
+        self._cache: dict[tuple[Path, float, tuple[float, float, float]], trimesh.Trimesh] = {}
+
+    def load(self, doc: Document, visual: Visual) -> tuple[trimesh.Trimesh | None, Problem | None]:
+        """The visual's mesh, scaled, in the visual frame; or ``None`` and a warning saying why."""
+        geometry = visual.geometry
+        element = f"link '{visual.link}' visual {visual.index}"
+        if geometry.filename is None:
+            return None, Problem("warning", "mesh without a filename", element)
+        try:
+            path = doc.resolve(geometry.filename)
+        except ValueError as err:
+            return None, Problem("warning", str(err), element)
+        if not path.is_file():
+            return None, Problem("warning", f"mesh file not found: {path}", element, str(path))
+        key = (path, path.stat().st_mtime, geometry.scale)
+        if key not in self._cache:
+            try:
+                loaded = trimesh.load(path, force="mesh")
+            except (ValueError, OSError) as err:
+                return None, Problem("warning", f"cannot read mesh {path}: {err}", element)
+            loaded.apply_scale(np.asarray(geometry.scale, dtype=float))
+            self._cache[key] = loaded
+        return self._cache[key], None
+
+
+def pick_point(
+    ray_origin_W: Sequence[float],
+    ray_direction_W: Sequence[float],
+    meshes_W: Sequence[tuple[str, trimesh.Trimesh]],
+) -> Hit | None:
+    """The nearest intersection of a ray with any of ``meshes_W`` (pairs of link name and mesh
+    in world coordinates), or ``None`` when the ray misses them all."""
+    origin = np.asarray(ray_origin_W, dtype=float)
+    direction = np.asarray(ray_direction_W, dtype=float)
+    direction = direction / np.linalg.norm(direction)
+    best: Hit | None = None
+    for link, mesh in meshes_W:
+        locations, _, faces = mesh.ray.intersects_location(
+            origin[None, :], direction[None, :], multiple_hits=False
+        )
+        for point, face in zip(locations, faces, strict=True):
+            distance = float(np.dot(point - origin, direction))
+            if distance >= 0 and (best is None or distance < best.distance_m):
+                normal = mesh.face_normals[face]
+                if np.dot(normal, direction) > 0:
+                    normal = -normal
+                best = Hit(link, point, normal, distance)
+    return best
+
+
+def fit_box(meshes_L: Sequence[trimesh.Trimesh]) -> tuple[Origin, tuple[float, float, float]]:
+    """A box around meshes given in the link frame: its origin in the link and its size (m).
+
+    The box is aligned with the link axes unless an oriented bounding box is at least 20 % smaller
+    in volume, in which case that box (and its rotation) is used.
+    """
+    points = np.vstack([m.vertices for m in meshes_L])
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    aligned = Origin(tuple(float(v) for v in (lo + hi) / 2))  # type: ignore[arg-type]
+    aligned_size = tuple(float(v) for v in hi - lo)
+    to_origin, extents = trimesh.bounds.oriented_bounds(points)
+    if np.prod(extents) < 0.8 * np.prod(hi - lo):
+        X_LB = np.linalg.inv(to_origin)
+        return Origin.from_matrix(X_LB), tuple(float(v) for v in extents)  # type: ignore[return-value]
+    return aligned, aligned_size  # type: ignore[return-value]
+

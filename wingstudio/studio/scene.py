@@ -1,0 +1,333 @@
+"""The 3-D scene: visual meshes, collisions, link frames, joint axes and force elements.
+
+Everything is drawn at its world pose with the joints at zero. :meth:`SceneView.draw` is
+incremental: a node whose shape did not change is only moved, so a drag redraws in milliseconds.
+
+Example::
+
+    view = SceneView(server.scene, MeshLibrary(), on_select=print)
+    problems = view.draw(doc, selection=None)     # missing meshes come back as warnings
+    view.show_collisions = False
+    view.draw(doc, selection=None)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import trimesh
+import viser
+import viser.transforms as tf
+
+from wingstudio.model import Document
+from wingstudio.model.views import Geometry, Problem, Propellor, Visual, Wing
+
+from .kinematics import link_poses
+from .meshes import MeshLibrary
+from .selection import Selection
+
+SELECTED_RGB = (255, 190, 0)
+COLLISION_RGB = (255, 120, 40)
+WING_RGB = (60, 160, 255)
+THRUST_RGB = (230, 60, 160)
+JOINT_RGB = (150, 70, 220)
+AXIS_X_RGB = (220, 30, 30)
+AXIS_Z_RGB = (30, 60, 230)
+
+
+@dataclass
+class _Node:
+    """One scene node to draw: ``shape`` decides whether it must be re-created."""
+
+    shape: tuple[Any, ...]
+    X_WN: np.ndarray
+    add: Callable[[str, np.ndarray, np.ndarray], viser.SceneNodeHandle]
+    select: Selection | None = None
+    visible: bool = True
+
+
+@dataclass
+class _Drawn:
+    shape: tuple[Any, ...]
+    handle: viser.SceneNodeHandle
+    X_WN: np.ndarray
+    visible: bool
+
+
+@dataclass
+class SceneView:
+    """Draws a document into ``scene``; clicking an element calls ``on_select`` with it."""
+
+    scene: viser.SceneApi
+    meshes: MeshLibrary
+    on_select: Callable[[Selection, viser.ClientHandle | None], None]
+    show_collisions: bool = True
+    show_link_frames: bool = True
+    show_joint_axes: bool = True
+    visual_opacity: float = 1.0
+    scale_m: float | None = None
+    X_WL: dict[str, np.ndarray] = field(default_factory=dict)
+    visual_meshes_L: dict[str, list[trimesh.Trimesh]] = field(default_factory=dict)
+    _drawn: dict[str, _Drawn] = field(default_factory=dict)
+    _meshes_L_cache: dict[tuple[int, Any], trimesh.Trimesh] = field(default_factory=dict)
+
+    def draw(self, doc: Document, selection: Selection | None) -> list[Problem]:
+        """Bring the scene up to date with ``doc``; returns the problems met (missing meshes)."""
+        self.X_WL = link_poses(doc.links, doc.joints)
+        problems: list[Problem] = []
+        nodes: dict[str, _Node] = {}
+        self.visual_meshes_L = {}
+        for link in doc.links:
+            for visual in link.visuals:
+                problem = self._visual(doc, visual, nodes)
+                if problem is not None:
+                    problems.append(problem)
+        if self.scale_m is None:
+            self.scale_m = self._model_scale()
+        self._frames_and_joints(doc, nodes)
+        self._collisions(doc, selection, nodes)
+        self._force_elements(doc, selection, nodes)
+        self._sync(nodes)
+        return problems
+
+    def meshes_W(self) -> list[tuple[str, trimesh.Trimesh]]:
+        """The visual meshes in world coordinates, for picking."""
+        out = []
+        for link, meshes in self.visual_meshes_L.items():
+            for mesh in meshes:
+                out.append((link, mesh.copy().apply_transform(self.X_WL[link])))
+        return out
+
+    def _model_scale(self) -> float:
+        points = [m.bounds for ms in self.visual_meshes_L.values() for m in ms]
+        points += [X[None, :3, 3] for X in self.X_WL.values()]
+        stacked = np.vstack(points) if points else np.zeros((1, 3))
+        return float(max(np.ptp(stacked, axis=0).max(), 0.2))
+
+    def _visual(self, doc: Document, visual: Visual, nodes: dict[str, _Node]) -> Problem | None:
+        X_WV = self.X_WL[visual.link] @ visual.origin.matrix()
+        name = f"/visual/{visual.link}/{visual.index}"
+        rgb = (200, 200, 200)
+        opacity = self.visual_opacity
+        if visual.rgba is not None:
+            rgb = tuple(int(255 * c) for c in visual.rgba[:3])
+            opacity *= visual.rgba[3]
+        opacity_or_none = None if opacity >= 1.0 else opacity
+        geometry = visual.geometry
+        if geometry.kind != "mesh":
+            nodes[name] = self._primitive(geometry, X_WV, rgb, opacity_or_none, None)
+            return None
+        mesh, problem = self.meshes.load(doc, visual)
+        if mesh is None:
+            return problem
+        key = (id(mesh), visual.origin)
+        if key not in self._meshes_L_cache:
+            self._meshes_L_cache[key] = mesh.copy().apply_transform(visual.origin.matrix())
+        self.visual_meshes_L.setdefault(visual.link, []).append(self._meshes_L_cache[key])
+        if visual.rgba is None and opacity_or_none is None:
+
+            def add_trimesh(n: str, wxyz: np.ndarray, pos: np.ndarray) -> viser.SceneNodeHandle:
+                return self.scene.add_mesh_trimesh(n, mesh, wxyz=wxyz, position=pos)
+
+            nodes[name] = _Node(("glb", id(mesh)), X_WV, add_trimesh)
+            return None
+
+        def add_mesh(n: str, wxyz: np.ndarray, pos: np.ndarray) -> viser.SceneNodeHandle:
+            return self.scene.add_mesh_simple(
+                n, mesh.vertices, mesh.faces, color=rgb, opacity=opacity_or_none,
+                side="double", wxyz=wxyz, position=pos,
+            )
+
+        nodes[name] = _Node(("mesh", id(mesh), rgb, opacity_or_none), X_WV, add_mesh)
+        return None
+
+    def _primitive(
+        self,
+        geometry: Geometry,
+        X_WG: np.ndarray,
+        rgb: tuple[int, ...],
+        opacity: float | None,
+        select: Selection | None,
+        visible: bool = True,
+    ) -> _Node:
+        """A box, cylinder or sphere node (a mesh geometry draws as its ``fit`` box elsewhere)."""
+        shape = (geometry.kind, geometry.size, geometry.radius, geometry.length, rgb, opacity)
+        if geometry.kind == "box" and geometry.size is not None:
+            size = geometry.size
+
+            def add(n: str, wxyz: np.ndarray, pos: np.ndarray) -> viser.SceneNodeHandle:
+                return self.scene.add_box(
+                    n, color=rgb, dimensions=size, opacity=opacity, wxyz=wxyz, position=pos
+                )
+        elif geometry.kind == "cylinder":
+            radius, length = geometry.radius or 0.0, geometry.length or 0.0
+
+            def add(n: str, wxyz: np.ndarray, pos: np.ndarray) -> viser.SceneNodeHandle:
+                return self.scene.add_cylinder(
+                    n, radius=radius, height=length, color=rgb, opacity=opacity,
+                    wxyz=wxyz, position=pos,
+                )
+        else:
+            radius = geometry.radius or 0.01
+
+            def add(n: str, wxyz: np.ndarray, pos: np.ndarray) -> viser.SceneNodeHandle:
+                return self.scene.add_icosphere(
+                    n, radius=radius, color=rgb, opacity=opacity, wxyz=wxyz, position=pos
+                )
+        return _Node(shape, X_WG, add, select, visible)
+
+    def _frames_and_joints(self, doc: Document, nodes: dict[str, _Node]) -> None:
+        s = self.scale_m or 1.0
+        for link in doc.links:
+
+            def add_frame(n: str, wxyz: np.ndarray, pos: np.ndarray) -> viser.SceneNodeHandle:
+                return self.scene.add_frame(
+                    n, axes_length=0.06 * s, axes_radius=0.003 * s, origin_radius=0.008 * s,
+                    wxyz=wxyz, position=pos,
+                )
+
+            nodes[f"/frames/{link.name}"] = _Node(
+                ("frame", s), self.X_WL[link.name], add_frame, None, self.show_link_frames
+            )
+        for joint in doc.joints:
+            if joint.type == "fixed" or joint.parent not in self.X_WL:
+                continue
+            X_WJ = self.X_WL[joint.parent] @ joint.origin.matrix()
+            axis = np.asarray(joint.axis, dtype=float)
+            points = np.array([[-0.08 * s * axis, 0.08 * s * axis]])
+
+            def add_axis(
+                n: str, wxyz: np.ndarray, pos: np.ndarray, points: np.ndarray = points
+            ) -> viser.SceneNodeHandle:
+                return self.scene.add_arrows(
+                    n, points, JOINT_RGB, shaft_radius=0.002 * s, head_radius=0.006 * s,
+                    head_length=0.015 * s, wxyz=wxyz, position=pos,
+                )
+
+            nodes[f"/joints/{joint.name}"] = _Node(
+                ("joint", tuple(axis), s), X_WJ, add_axis, None, self.show_joint_axes
+            )
+
+    def _collisions(self, doc: Document, selection: Selection | None, nodes: dict[str, _Node]):
+        for link in doc.links:
+            for c in link.collisions:
+                sel = Selection.collision(link.name, c.index)
+                rgb = SELECTED_RGB if sel == selection else COLLISION_RGB
+                X_WG = self.X_WL[link.name] @ c.origin.matrix()
+                geometry = c.geometry
+                if geometry.kind == "mesh":
+                    continue
+                nodes[f"/collision/{link.name}/{c.index}"] = self._primitive(
+                    geometry, X_WG, rgb, 0.35, sel, self.show_collisions
+                )
+
+    def _force_elements(
+        self, doc: Document, selection: Selection | None, nodes: dict[str, _Node]
+    ) -> None:
+        s = self.scale_m or 1.0
+        for element in doc.force_elements:
+            if element.parent not in self.X_WL:
+                continue
+            sel = Selection.force_element(element.name)
+            selected = sel == selection
+            X_WE = self.X_WL[element.parent] @ element.origin.matrix()
+            base = f"/force/{element.name}"
+            if isinstance(element, Wing):
+                self._wing(element, X_WE, sel, selected, base, nodes)
+                continue
+            rgb = SELECTED_RGB if selected else THRUST_RGB
+            axis = np.asarray(element.axis, dtype=float)
+            points = np.array([[np.zeros(3), 0.25 * s * axis]])
+
+            def add_arrow(
+                n: str, wxyz: np.ndarray, pos: np.ndarray, points: np.ndarray = points,
+                rgb: tuple[int, int, int] = rgb,
+            ) -> viser.SceneNodeHandle:
+                return self.scene.add_arrows(
+                    n, points, rgb, shaft_radius=0.004 * s, head_radius=0.012 * s,
+                    head_length=0.03 * s, wxyz=wxyz, position=pos,
+                )
+
+            nodes[f"{base}/arrow"] = _Node(("thrust", tuple(axis), rgb, s), X_WE, add_arrow)
+            nodes[f"{base}/origin"] = self._primitive(
+                Geometry("sphere", radius=0.015 * s), X_WE, rgb, None, sel
+            )
+            if isinstance(element, Propellor) and element.visual_geometry:
+                X_WD = X_WE.copy()
+                X_WD[:3, :3] = X_WE[:3, :3] @ _rotation_z_to(axis)
+                disc = Geometry("cylinder", radius=element.visual_diameter_m / 2, length=0.002 * s)
+                nodes[f"{base}/disc"] = self._primitive(disc, X_WD, rgb, 0.3, sel)
+
+    def _wing(
+        self,
+        wing: Wing,
+        X_WE: np.ndarray,
+        sel: Selection,
+        selected: bool,
+        base: str,
+        nodes: dict[str, _Node],
+    ) -> None:
+        """A chord × span plate centred on the span, leading edge a quarter chord ahead of the
+        origin, with the wing's x (red) and z (blue) axes."""
+        s = self.scale_m or 1.0
+        rgb = SELECTED_RGB if selected else WING_RGB
+        X_WP = X_WE.copy()
+        X_WP[:3, 3] = X_WE[:3, 3] + X_WE[:3, :3] @ np.array([-0.25 * wing.chord_m, 0.0, 0.0])
+        plate = Geometry.box((wing.chord_m, wing.span_m, 0.006 * s))
+        nodes[f"{base}/plate"] = self._primitive(plate, X_WP, rgb, 0.75, sel)
+        length = max(0.6 * wing.chord_m, 0.05 * s)
+        points = np.array([[np.zeros(3), [length, 0.0, 0.0]], [np.zeros(3), [0.0, 0.0, length]]])
+        colors = np.array([AXIS_X_RGB, AXIS_Z_RGB])
+
+        def add_axes(n: str, wxyz: np.ndarray, pos: np.ndarray) -> viser.SceneNodeHandle:
+            return self.scene.add_arrows(
+                n, points, colors, shaft_radius=0.003 * s, head_radius=0.008 * s,
+                head_length=0.02 * s, wxyz=wxyz, position=pos,
+            )
+
+        nodes[f"{base}/axes"] = _Node(("wing_axes", length, s), X_WE, add_axes)
+
+    def _sync(self, nodes: dict[str, _Node]) -> None:
+        for name in [n for n in self._drawn if n not in nodes]:
+            self._drawn.pop(name).handle.remove()
+        for name, node in nodes.items():
+            drawn = self._drawn.get(name)
+            wxyz = tf.SO3.from_matrix(node.X_WN[:3, :3]).wxyz
+            position = node.X_WN[:3, 3]
+            if drawn is not None and drawn.shape == node.shape:
+                if not np.allclose(drawn.X_WN, node.X_WN, atol=1e-12):
+                    drawn.handle.wxyz = wxyz
+                    drawn.handle.position = position
+                    drawn.X_WN = node.X_WN
+                if drawn.visible != node.visible:
+                    drawn.handle.visible = node.visible
+                    drawn.visible = node.visible
+                continue
+            if drawn is not None:
+                drawn.handle.remove()
+            handle = node.add(name, wxyz, position)
+            handle.visible = node.visible
+            if node.select is not None:
+                self._bind_click(handle, node.select)
+            self._drawn[name] = _Drawn(node.shape, handle, node.X_WN, node.visible)
+
+    def _bind_click(self, handle: viser.SceneNodeHandle, selection: Selection) -> None:
+        def clicked(event: viser.SceneNodePointerEvent) -> None:
+            self.on_select(selection, event.client)
+
+        handle.on_click(clicked)  # type: ignore[attr-defined]
+
+
+def _rotation_z_to(axis: np.ndarray) -> np.ndarray:
+    """A rotation taking +z to the unit vector ``axis``."""
+    z = np.array([0.0, 0.0, 1.0])
+    a = axis / np.linalg.norm(axis)
+    v = np.cross(z, a)
+    c = float(np.dot(z, a))
+    if np.linalg.norm(v) < 1e-12:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + K + K @ K / (1 + c)

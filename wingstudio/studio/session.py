@@ -1,0 +1,139 @@
+"""The edit session: one document shared by every tab, with undo, redo and autosave.
+
+Every change goes through :meth:`EditSession.apply`, which snapshots the document text before the
+edit (``doc.to_string()``), so undo and redo restore exact XML. A refused edit (``ModelError``)
+leaves the document and the history untouched.
+
+Example::
+
+    session = EditSession(Document.load("plane.urdf"))
+    session.apply("chord", lambda doc: doc.update_force_element("wing", chord_m=0.2))
+    session.undo()
+    session.redo()
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TypeVar
+
+from wingstudio.model import Document
+
+from .autosave import Autosave
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class Change:
+    """What happened to the document: ``kind`` is edit, undo, redo or replace."""
+
+    kind: str
+    label: str
+    revision: int
+    merge_key: str | None = None
+
+
+@dataclass(frozen=True)
+class _Snapshot:
+    label: str
+    text: str
+    merge_key: str | None
+
+
+class EditSession:
+    """The document, its history and the listeners that redraw after each change.
+
+    ``merge_key`` lets a gesture (one gizmo drag) be one undo step: consecutive edits with the
+    same key share the snapshot taken before the first of them.
+    """
+
+    def __init__(self, doc: Document, autosave: Autosave | None = None) -> None:
+        self._doc = doc
+        self._autosave = autosave
+        self._undo: list[_Snapshot] = []
+        self._redo: list[_Snapshot] = []
+        self._listeners: list[Callable[[Change], None]] = []
+        self._lock = threading.RLock()
+        self.revision = 0
+
+    @property
+    def doc(self) -> Document:
+        return self._doc
+
+    @property
+    def lock(self) -> threading.RLock:
+        """Held during every change and while listeners run; hold it to read consistently."""
+        return self._lock
+
+    def on_change(self, listener: Callable[[Change], None]) -> Callable[[Change], None]:
+        """Register ``listener``, called (under :attr:`lock`) after every change."""
+        self._listeners.append(listener)
+        return listener
+
+    def undo_label(self) -> str | None:
+        return self._undo[-1].label if self._undo else None
+
+    def redo_label(self) -> str | None:
+        return self._redo[-1].label if self._redo else None
+
+    def apply(self, label: str, edit: Callable[[Document], T], merge_key: str | None = None) -> T:
+        """Run ``edit(doc)`` as one undoable step; ``ModelError`` propagates, nothing changed."""
+        with self._lock:
+            merging = merge_key is not None and bool(self._undo)
+            merging = merging and self._undo[-1].merge_key == merge_key and not self._redo
+            before = None if merging else self._doc.to_string()
+            result = edit(self._doc)
+            if before is not None:
+                self._undo.append(_Snapshot(label, before, merge_key))
+            self._redo.clear()
+            self._changed(Change("edit", label, self._next_revision(), merge_key))
+            return result
+
+    def undo(self) -> str | None:
+        """Restore the text before the last step; returns its label (None: nothing to undo)."""
+        with self._lock:
+            if not self._undo:
+                return None
+            step = self._undo.pop()
+            self._redo.append(_Snapshot(step.label, self._doc.to_string(), None))
+            self._restore(step.text)
+            self._changed(Change("undo", step.label, self._next_revision()))
+            return step.label
+
+    def redo(self) -> str | None:
+        """Re-apply the last undone step; returns its label (None: nothing to redo)."""
+        with self._lock:
+            if not self._redo:
+                return None
+            step = self._redo.pop()
+            self._undo.append(_Snapshot(step.label, self._doc.to_string(), None))
+            self._restore(step.text)
+            self._changed(Change("redo", step.label, self._next_revision()))
+            return step.label
+
+    def replace(self, label: str, text: str) -> None:
+        """Replace the whole document by ``text`` (restoring an autosave) as one undoable step."""
+        with self._lock:
+            self._undo.append(_Snapshot(label, self._doc.to_string(), None))
+            self._redo.clear()
+            self._restore(text)
+            self._changed(Change("replace", label, self._next_revision()))
+
+    def _restore(self, text: str) -> None:
+        doc = self._doc
+        self._doc = Document.from_string(
+            text, base_dir=doc.base_dir, path=doc.path, allow_outside=doc.allow_outside
+        )
+
+    def _next_revision(self) -> int:
+        self.revision += 1
+        return self.revision
+
+    def _changed(self, change: Change) -> None:
+        if self._autosave is not None:
+            self._autosave.write(self._doc.to_string())
+        for listener in self._listeners:
+            listener(change)
