@@ -137,7 +137,8 @@ class _Surface:
     table: UniformTable
 
 
-def _default_table(sim_wing: SimWing, base_dir: Path, control_surface: bool) -> CoefficientFunction:
+def _default_table(sim_wing: SimWing, base_dir: Path, control_surface: bool,
+                   options: Mapping[str, Any]) -> CoefficientFunction:
     try:
         from wingstudio.aero import WingSpec, build_table
     except ImportError as exc:  # the aero layer is part of the package; this is a broken install
@@ -152,7 +153,7 @@ def _default_table(sim_wing: SimWing, base_dir: Path, control_surface: bool) -> 
                         name=f"{wing.name}_control_surface")
     else:
         spec = WingSpec.from_wing(wing, base_dir)
-    return build_table(spec).dimensional
+    return build_table(spec, **options).dimensional
 
 
 def _as_sim_model(model: Any) -> SimModel:
@@ -187,7 +188,8 @@ class Simulation:
         dt_s: time step (s), 1 ms by default.
         tables: dimensional coefficient functions ``alpha_rad -> (cL, cD, cM)`` by wing name (for
             example ``build_table(spec).dimensional``); a control surface's panel is looked up as
-            ``"NAME:control_surface"``. Wings not given are built with ``wingstudio.aero``.
+            ``"NAME:control_surface"``. Wings not given are built with ``wingstudio.aero``'s
+            ``build_table(spec, **table_options)`` (for example ``{"xfoil": False}``).
         servo: how actuated joints follow their inputs (see :class:`ServoConfig`).
         wind_W_mps: constant wind, the velocity of the air in world (m/s).
         ground_z_m: height of a flat ground the collision geometry hits, or ``None``.
@@ -204,6 +206,7 @@ class Simulation:
         dt_s: float = 1e-3,
         *,
         tables: Mapping[str, CoefficientFunction] | None = None,
+        table_options: Mapping[str, Any] | None = None,
         servo: ServoConfig | None = None,
         wind_W_mps: Sequence[float] = (0.0, 0.0, 0.0),
         ground_z_m: float | None = None,
@@ -231,6 +234,7 @@ class Simulation:
         self.position_names = [self._skel.getDof(i).getName() for i in range(self._skel.getNumDofs())]
         self.velocity_names = [f"d/dt {n}" for n in self.position_names]
         self._u = np.zeros(len(self.model.inputs))
+        self._table_options = dict(table_options or {})
         self._build_surfaces(tables or {}, aero)
         self._build_thrusters()
         self._build_joint_inputs()
@@ -265,7 +269,8 @@ class Simulation:
         for w in self.model.wings:
             name = w.element.name
             b = self._body_index(w.body, name)
-            table = self._table(tables, name, lambda w=w: _default_table(w, base_dir, False))
+            table = self._table(tables, name, lambda w=w: _default_table(w, base_dir, False,
+                                                                   self._table_options))
             self._wing_surfaces.append(_Surface(name, b, np.asarray(w.X_BW, float), table))
             if w.element.kind == "wing_with_control_surface":
                 cs = w.element.control_surface_chord_m
@@ -274,7 +279,8 @@ class Simulation:
                                           "positive control_surface_chord")
                 key = f"{name}:control_surface"
                 panel_table = self._table(tables, key,
-                                          lambda w=w: _default_table(w, base_dir, True))
+                                          lambda w=w: _default_table(w, base_dir, True,
+                                                                     self._table_options))
                 panel = _Surface(name, b, np.asarray(w.X_BW, float), panel_table)
                 i = channel.get(name)
                 if i is None:
