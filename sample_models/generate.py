@@ -80,13 +80,13 @@ README_END = "<!-- figures: end -->"
 # Solids
 
 
-def _tube_faces(n_rings: int, n_around: int, offset: int = 0) -> np.ndarray:
+def _tube_faces(n_rings: int, n_around: int) -> np.ndarray:
     """Quads (as two triangles) joining consecutive closed rings of ``n_around`` vertices."""
     faces = []
     for k in range(n_rings - 1):
         for j in range(n_around):
-            a = offset + k * n_around + j
-            b = offset + k * n_around + (j + 1) % n_around
+            a = k * n_around + j
+            b = k * n_around + (j + 1) % n_around
             c = b + n_around
             d = a + n_around
             faces += [(a, b, c), (a, c, d)]
@@ -464,17 +464,10 @@ def neutral_point_x_m(
     return (a_w * s_w * x_w + tail_term * x_t) / (a_w * s_w + tail_term)
 
 
-def place_battery(aircraft: Aircraft, carrier: str, battery: Part, np_x_m: float, chord_m: float) -> Part:
-    """``battery`` moved along x (to the nearest mm) so the static margin is the target."""
-    link = aircraft.link(carrier)
-    link.parts.append(battery)
+def battery_x_m(aircraft: Aircraft, battery_kg: float, x_cg_m: float) -> float:
+    """Where (x, to the nearest mm) a battery of ``battery_kg`` puts the aircraft's CG at ``x_cg_m``."""
     mass, cg = aircraft.centre_of_mass()
-    link.parts.pop()
-    x_target = np_x_m + TARGET_STATIC_MARGIN * chord_m
-    x_rest = (mass * cg[0] - battery.mass_kg * battery.p_com_m[0]) / (mass - battery.mass_kg)
-    x_battery = round((x_target * mass - x_rest * (mass - battery.mass_kg)) / battery.mass_kg, 3)
-    xyz = (x_battery, float(battery.p_com_m[1]), float(battery.p_com_m[2]))
-    return box_part(battery.name, battery.size_m, xyz, battery.mass_kg, battery.material)
+    return round((x_cg_m * (mass + battery_kg) - mass * cg[0]) / battery_kg, 3)
 
 
 def check_inside(part: Part, body: trimesh.Trimesh, what: str) -> None:
@@ -491,16 +484,20 @@ def check_inside(part: Part, body: trimesh.Trimesh, what: str) -> None:
 
 
 def balance(
-    aircraft: Aircraft, wing: Sequence[WingElement], tail: Sequence[WingElement], battery: Part
+    aircraft: Aircraft,
+    wing: Sequence[WingElement],
+    tail: Sequence[WingElement],
+    battery_size_m: tuple[float, float, float],
+    battery_kg: float,
 ) -> None:
-    """Place the battery in the root link for the target margin and record the figures."""
+    """Put the battery on the root link's centre line for the target margin; record the figures."""
     root = aircraft.links[0]
-    poses = aircraft.link_poses()
     chord_m = wing[0].chord_m
-    np_x = neutral_point_x_m(wing, tail, poses)
-    placed = place_battery(aircraft, root.name, battery, np_x, chord_m)
-    check_inside(placed, root.parts[0].mesh, f"{aircraft.name} fuselage")
-    root.parts.append(placed)
+    np_x = neutral_point_x_m(wing, tail, aircraft.link_poses())
+    x_battery = battery_x_m(aircraft, battery_kg, np_x + TARGET_STATIC_MARGIN * chord_m)
+    battery = box_part("battery", battery_size_m, (x_battery, 0.0, 0.0), battery_kg, "battery")
+    check_inside(battery, root.parts[0].mesh, f"{aircraft.name} fuselage")
+    root.parts.append(battery)
     mass, cg = aircraft.centre_of_mass()
     aircraft.figures = Figures(
         mass_kg=mass,
@@ -529,7 +526,8 @@ def build_glider() -> Aircraft:
     plate = naca_coordinates("0004")
     fuselage = body_of_revolution("0010", length, x_nose, width_ratio=1.0)
     x_le = 0.25 * wing_chord
-    z_wing = top_z_m(fuselage, x_le - wing_chord, x_le) + 0.02 * wing_chord
+    # Shoulder wing: the plate's lower surface rests on the top of the fuselage.
+    z_wing = top_z_m(fuselage, x_le - wing_chord, x_le) - plate[:, 1].min() * wing_chord
     wing = wing_solid(plate, wing_chord, -wing_span / 2, wing_span / 2, x_le, z_wing)
     hinge_x = x_nose - length  # the elevator pivots at its quarter chord, on the fuselage's tail
     elevator = wing_solid(plate, tail_chord, -tail_span / 2, tail_span / 2, 0.25 * tail_chord, 0.0)
@@ -554,8 +552,7 @@ def build_glider() -> Aircraft:
         ),
     ]
     glider = Aircraft("glider", "Perching glider", links, joints, wings)
-    battery = box_part("battery", (0.04, 0.02, 0.012), (0.0, 0.0, 0.0), GLIDER_BATTERY_KG, "battery")
-    balance(glider, wings[:1], wings[1:], battery)
+    balance(glider, wings[:1], wings[1:], (0.04, 0.02, 0.012), GLIDER_BATTERY_KG)
     return glider
 
 
@@ -668,8 +665,7 @@ def build_plane() -> Aircraft:
     plane = Aircraft(
         "plane", "Wingeron plane", links, joints, wings, thrusters, extra_files={RUDDER_DAT: dat.encode()}
     )
-    battery = box_part("battery", (0.07, 0.03, 0.022), (0.0, 0.0, 0.0), PLANE_BATTERY_KG, "battery")
-    balance(plane, wings[:2], wings[2:3], battery)
+    balance(plane, wings[:2], wings[2:3], (0.07, 0.03, 0.022), PLANE_BATTERY_KG)
     return plane
 
 
