@@ -868,7 +868,17 @@ def figures_markdown(aircraft: Sequence[Aircraft]) -> str:
     row("nominal speed (m/s)", "{:.0f}", lambda f: f.nominal_speed_mps)
     row("CL to fly level at nominal speed", "{:.2f}", lambda f: f.cruise_cl)
     lines = ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join([README_BEGIN, *lines, README_END])
+    breakdown = [
+        f"- {a.name}: "
+        + ", ".join(
+            f"{part.name} {1000.0 * part.mass_kg:.1f} g"
+            + (f" at x = {part.p_com_m[0]:+.3f} m" if part.name == "battery" else "")
+            for link in a.links
+            for part in link.parts
+        )
+        for a in aircraft
+    ]
+    return "\n".join([README_BEGIN, *lines, "", "Mass breakdown:", "", *breakdown, README_END])
 
 
 def build_all() -> list[Aircraft]:
