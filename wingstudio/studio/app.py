@@ -131,6 +131,11 @@ class Studio:
         return Studio(server, session, Document.load(model, allow_outside=allow_outside),
                       autosave, offer)
 
+    def stop(self) -> None:
+        """Stop the coefficient worker and the server."""
+        self.coefficients.close()
+        self.server.stop()
+
     # --- selection ------------------------------------------------------------------------------
 
     def select(self, selection: Selection | None, client: viser.ClientHandle | None = None) -> None:

@@ -102,6 +102,7 @@ class CoefficientPanel:
         self._origins: dict[str, tuple[float, float, float]] = {}
         self._running: set[WingInputs] = set()
         self._lock = threading.RLock()
+        self._closed = False
         self._debouncer = Debouncer(debounce_s)
         self._pool = concurrent.futures.ProcessPoolExecutor(
             max_workers=1, mp_context=multiprocessing.get_context("spawn")
@@ -150,8 +151,16 @@ class CoefficientPanel:
             time.sleep(0.05)
         return False
 
+    def close(self) -> None:
+        """Stop the worker; results still in flight are dropped."""
+        with self._lock:
+            self._closed = True
+            self._pool.shutdown(wait=False, cancel_futures=True)
+
     def _submit(self, name: str) -> None:
         with self._lock:
+            if self._closed:
+                return
             inputs = self._current.get(name)
             if inputs is None or inputs in self._curves or inputs in self._running:
                 self._display()
@@ -164,6 +173,8 @@ class CoefficientPanel:
     def _finished(self, inputs: WingInputs, future: concurrent.futures.Future[Curves]) -> None:
         with self._lock:
             self._running.discard(inputs)
+            if self._closed or future.cancelled():
+                return
             try:
                 curves = future.result()
             except Exception as err:  # a crashed worker is shown, then replaced

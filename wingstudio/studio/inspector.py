@@ -72,6 +72,10 @@ class Inspector:
         self.selection = selection
         self.refresh()
 
+    def field_value(self, label: str) -> Any:
+        """The value a field shows, e.g. ``field_value("chord (m)")``."""
+        return self._fields[label].handle.value
+
     def refresh(self) -> None:
         """Bring the fields up to date with the document (after any change)."""
         target = self.selection.resolve(self.session.doc) if self.selection else None

@@ -93,6 +93,10 @@ class SceneView:
         self._sync(nodes)
         return problems
 
+    def node(self, name: str) -> viser.SceneNodeHandle:
+        """The handle drawn under ``name``, e.g. ``/force/LeftWing_force/plate``."""
+        return self._drawn[name].handle
+
     def meshes_W(self) -> list[tuple[str, trimesh.Trimesh]]:
         """The visual meshes in world coordinates, for picking."""
         out = []

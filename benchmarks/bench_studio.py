@@ -1,0 +1,69 @@
+"""Server-side time from a gizmo move to the updated scene and inspector.
+
+Starts the studio (a real viser server on a free port, no browser needed: the scene and GUI
+messages are produced either way), selects a wing and replays gizmo moves through the same
+handler a drag calls. Prints the median and the 95th percentile; target ≤ 50 ms.
+
+    .venv/bin/python benchmarks/bench_studio.py [MODEL]
+"""
+
+from __future__ import annotations
+
+import shutil
+import socket
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from wingstudio.studio.app import Studio
+from wingstudio.studio.selection import Selection
+
+ROOT = Path(__file__).resolve().parents[1]
+CANDIDATES = (ROOT / "sample_models" / "plane" / "plane.urdf",
+              ROOT / "tests" / "data" / "drake" / "Wingeron" / "Plane.URDF")
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def main() -> None:
+    model = Path(sys.argv[1]) if len(sys.argv) > 1 else next(p for p in CANDIDATES if p.exists())
+    work = Path(tempfile.mkdtemp(prefix="bench-studio-"))
+    copy = work / model.parent.name
+    shutil.copytree(model.parent, copy)
+    studio = Studio.open(copy / model.name, port=free_port())
+    try:
+        wing = studio.session.doc.wings[0]
+        studio.select(Selection.force_element(wing.name))
+        X_WP = studio.view.X_WL[wing.parent]
+        p0 = X_WP[:3, :3] @ np.asarray(wing.origin.xyz) + X_WP[:3, 3]
+        wxyz = np.array([1.0, 0.0, 0.0, 0.0])
+        times_ms = []
+        for i in range(200):
+            p = p0 + np.array([0.001 * (i % 20), 0.0, 0.0])
+            start = time.perf_counter()
+            studio.gizmo.moved(p, wxyz, merge_key="bench")
+            times_ms.append(1000 * (time.perf_counter() - start))
+        doc_x = studio.session.doc.force_element(wing.name).origin.xyz[0]
+        shown = studio.inspector.field_value("origin xyz (m)")[0]
+        assert abs(doc_x - shown) < 1e-9, (doc_x, shown)
+        times_ms.sort()
+        print(f"model: {model}")
+        print(f"gizmo move → scene + inspector updated (server side), {len(times_ms)} moves: "
+              f"median {statistics.median(times_ms):.1f} ms, "
+              f"p95 {times_ms[int(0.95 * len(times_ms))]:.1f} ms, max {times_ms[-1]:.1f} ms "
+              f"(target ≤ 50 ms)")
+    finally:
+        studio.stop()
+        shutil.rmtree(work, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()

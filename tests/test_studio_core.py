@@ -1,0 +1,215 @@
+"""The studio's editing core without a browser: session, autosave, poses, commands, summary.
+
+Runs against the real model layer on copies of the sample plane and of Drake's Plane.URDF.
+"""
+
+from __future__ import annotations
+
+import shutil
+import socket
+from pathlib import Path
+
+import numpy as np
+import pytest
+import viser
+
+from wingstudio.model import Document, ModelError, Origin
+from wingstudio.studio import commands
+from wingstudio.studio.app import Studio
+from wingstudio.studio.autosave import Autosave
+from wingstudio.studio.changes import summarize
+from wingstudio.studio.kinematics import link_poses, mirror_origin
+from wingstudio.studio.meshes import MeshLibrary, pick_point
+from wingstudio.studio.scene import SceneView
+from wingstudio.studio.selection import Selection, all_selections
+from wingstudio.studio.session import EditSession
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE_PLANE = ROOT / "sample_models" / "plane" / "plane.urdf"
+DRAKE_PLANE = ROOT / "tests" / "data" / "drake" / "Wingeron" / "Plane.URDF"
+
+
+def _copy(model: Path, tmp_path: Path) -> Path:
+    shutil.copytree(model.parent, tmp_path / model.parent.name)
+    return tmp_path / model.parent.name / model.name
+
+
+@pytest.fixture
+def plane(tmp_path: Path) -> Path:
+    return _copy(SAMPLE_PLANE, tmp_path)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def server():
+    server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
+    yield server
+    server.stop()
+
+
+def _session(path: Path) -> EditSession:
+    return EditSession(Document.load(path), Autosave.beside(path))
+
+
+def test_undo_redo_restore_exact_text(plane: Path) -> None:
+    session = _session(plane)
+    original = session.doc.to_string()
+    wing = session.doc.wings[0].name
+    session.apply("chord", lambda doc: doc.update_force_element(wing, chord_m=0.25))
+    edited = session.doc.to_string()
+    assert session.doc.force_element(wing).chord_m == 0.25
+    assert session.undo() == "chord"
+    assert session.doc.to_string() == original
+    assert session.redo() == "chord"
+    assert session.doc.to_string() == edited
+    assert session.redo() is None
+
+
+def test_refused_edit_leaves_document_and_history_untouched(plane: Path) -> None:
+    session = _session(plane)
+    before = session.doc.to_string()
+    wing = session.doc.wings[0].name
+    with pytest.raises(ModelError, match="chord"):
+        session.apply("bad", lambda doc: doc.update_force_element(wing, chord_m=-1.0))
+    assert session.doc.to_string() == before
+    assert session.undo_label() is None
+    assert session.revision == 0
+
+
+def test_a_drag_is_one_undo_step(plane: Path) -> None:
+    session = _session(plane)
+    original = session.doc.to_string()
+    sel = Selection.force_element(session.doc.wings[0].name)
+    for x in (0.01, 0.02, 0.03):
+        commands.set_origin(session, sel, Origin((x, 0.1, 0.0)), merge_key="gizmo-1")
+    assert session.doc.force_element(sel.name).origin.xyz == (0.03, 0.1, 0.0)
+    session.undo()
+    assert session.doc.to_string() == original
+
+
+def test_autosave_follows_every_change(plane: Path) -> None:
+    session = _session(plane)
+    autosave = Autosave.beside(plane)
+    assert autosave.path.name == "plane.autosave.urdf"
+    assert not autosave.pending(plane.read_text())
+    commands.add_box(session, "fuselage" if any(lk.name == "fuselage" for lk in session.doc.links)
+                     else session.doc.links[0].name)
+    assert autosave.read() == session.doc.to_string()
+    assert autosave.pending(plane.read_text())
+    restored = Document.from_string(autosave.read(), base_dir=plane.parent)
+    assert sum(len(lk.collisions) for lk in restored.links) == sum(
+        len(lk.collisions) for lk in session.doc.links)
+
+
+def test_link_poses_compose_joint_origins() -> None:
+    doc = Document.load(DRAKE_PLANE)
+    X_WL = link_poses(doc.links, doc.joints)
+    np.testing.assert_allclose(X_WL["Fuselage"], np.eye(4))
+    joint = doc.joint("LeftWingJoint")
+    np.testing.assert_allclose(X_WL["LeftWing"][:3, 3], joint.origin.xyz)
+
+
+def test_mirror_origin_is_a_reflection_in_xz() -> None:
+    origin = Origin((0.1, 0.2, 0.3), (0.3, 0.2, 0.1))
+    M = np.diag([1.0, -1.0, 1.0])
+    X = origin.matrix()
+    expected = np.eye(4)
+    expected[:3, :3] = M @ X[:3, :3] @ M
+    expected[:3, 3] = M @ X[:3, 3]
+    np.testing.assert_allclose(mirror_origin(origin).matrix(), expected, atol=1e-12)
+
+
+def test_mirror_a_wing_and_a_box(plane: Path) -> None:
+    session = _session(plane)
+    wing = session.doc.wings[0]
+    new = commands.mirror(session, Selection.force_element(wing.name))
+    mirrored = session.doc.force_element(new.name)
+    assert mirrored.origin.xyz == (wing.origin.xyz[0], -wing.origin.xyz[1], wing.origin.xyz[2])
+    assert mirrored.chord_m == wing.chord_m and mirrored.parent == wing.parent
+    link = session.doc.links[0].name
+    index = commands.add_box(session, link, Origin((0.0, 0.05, 0.0)))
+    sel = commands.mirror(session, Selection.collision(link, index))
+    assert sel.resolve(session.doc).origin.xyz == (0.0, -0.05, 0.0)
+
+
+def test_fit_box_encloses_the_mesh_and_place_on_mesh_puts_the_face_on_it(
+    plane: Path, server: viser.ViserServer
+) -> None:
+    session = _session(plane)
+    view = SceneView(server.scene, MeshLibrary(), lambda sel, client: None)
+    link = session.doc.links[0].name
+    assert not view.draw(session.doc, None)
+    meshes_L = view.visual_meshes_L[link]
+    index = commands.fit_box_to_link(session, link, meshes_L)
+    box = session.doc.link(link).collisions[index]
+    X_LB = box.origin.matrix()
+    points_B = (np.linalg.inv(X_LB) @ np.c_[meshes_L[0].vertices, np.ones(len(meshes_L[0].vertices))].T)
+    half = np.asarray(box.geometry.size) / 2 + 1e-9
+    assert np.all(np.abs(points_B[:3].T) <= half)
+
+    small = commands.add_box(session, link, size=(0.02, 0.02, 0.02))
+    view.draw(session.doc, None)
+    X_WL = view.X_WL[link]
+    top = X_WL[:3, :3] @ meshes_L[0].centroid + X_WL[:3, 3]
+    hit = pick_point(top + np.array([0.0, 0.0, 5.0]), (0.0, 0.0, -1.0), view.meshes_W())
+    assert hit is not None and hit.link == link
+    commands.place_on_mesh(session, Selection.collision(link, small), hit, view.X_WL)
+    placed = session.doc.link(link).collisions[small]
+    centre_W = X_WL[:3, :3] @ np.asarray(placed.origin.xyz) + X_WL[:3, 3]
+    np.testing.assert_allclose(centre_W, hit.point_W - np.array([0.0, 0.0, 0.01]), atol=1e-9)
+
+
+def test_summary_names_exactly_the_edits(plane: Path) -> None:
+    session = _session(plane)
+    opened = Document.load(plane)
+    wing = session.doc.wings[0].name
+    session.apply("chord", lambda doc: doc.update_force_element(wing, chord_m=0.25))
+    link = session.doc.links[0].name
+    index = commands.add_box(session, link)
+    lines = summarize(opened, session.doc)
+    assert lines == [f"force element {wing}: chord_m 0.18 → 0.25",
+                     f"collision {link} #{index}: added (box)"]
+
+
+def test_selection_keys_round_trip(plane: Path) -> None:
+    doc = Document.load(plane)
+    selections = all_selections(doc)
+    assert {s.kind for s in selections} == {"link", "collision", "force_element"}
+    for s in selections:
+        assert Selection.parse(s.key) == s
+        assert s.resolve(doc) is not None
+
+
+def test_drake_plane_missing_mesh_is_reported_and_the_rest_drawn(server: viser.ViserServer) -> None:
+    doc = Document.load(DRAKE_PLANE)
+    view = SceneView(server.scene, MeshLibrary(), lambda sel, client: None)
+    problems = view.draw(doc, None)
+    assert [p.element for p in problems] == ["link 'Fuselage' visual 0"]
+    assert "PlaneFuselage.obj" in problems[0].message
+    assert set(view.visual_meshes_L) == {"LeftWing", "RightWing", "Elevator", "Rudder"}
+
+
+def test_gizmo_move_updates_document_scene_and_inspector(plane: Path) -> None:
+    studio = Studio.open(plane, port=_free_port())
+    try:
+        wing = studio.session.doc.wings[0]
+        studio.select(Selection.force_element(wing.name))
+        X_WP = studio.view.X_WL[wing.parent]
+        target_W = X_WP[:3, 3] + X_WP[:3, :3] @ (np.asarray(wing.origin.xyz) + [0.02, 0, 0])
+        studio.gizmo.moved(target_W, np.array([1.0, 0, 0, 0]), merge_key="gizmo-test")
+        moved = studio.session.doc.force_element(wing.name).origin.xyz
+        np.testing.assert_allclose(moved, np.asarray(wing.origin.xyz) + [0.02, 0, 0], atol=1e-12)
+        np.testing.assert_allclose(studio.inspector.field_value("origin xyz (m)"), moved)
+        axes = studio.view.node(f"/force/{wing.name}/axes")
+        np.testing.assert_allclose(axes.position, target_W, atol=1e-9)
+        studio.session.undo()
+        assert studio.session.doc.force_element(wing.name).origin == wing.origin
+        np.testing.assert_allclose(studio.inspector.field_value("origin xyz (m)"), wing.origin.xyz)
+    finally:
+        studio.stop()
+
