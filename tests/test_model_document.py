@@ -236,3 +236,15 @@ def test_unknown_tags_comments_and_namespace_survive_edits() -> None:
     ):
         assert keep in text and keep in out
     assert "xmlns" not in out.split("<collision>")[2]
+
+
+def test_profile_classification() -> None:
+    from wingstudio.model import classify_profile
+
+    assert classify_profile("flat plate").kind == "flat_plate"
+    assert classify_profile("NACA2412").value == "2412"
+    assert classify_profile("naca 23012").value == "23012"
+    assert classify_profile("naca0010.dat").kind == "dat"  # a file named after its section
+    assert classify_profile("profiles/wing.mat").kind == "mat"
+    assert classify_profile("NACA012") is None and classify_profile("NACA001234") is None
+    assert classify_profile("banana") is None

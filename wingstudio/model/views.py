@@ -245,13 +245,12 @@ def classify_profile(text: str) -> ParsedProfile | None:
     t = text.strip()
     if t.lower().replace("_", " ") in ("flat plate", "flatplate", "flat-plate"):
         return ParsedProfile("flat_plate")
+    suffix = t.rsplit(".", 1)[-1].lower() if "." in t else ""
+    if suffix in ("dat", "mat", "csv"):  # a file, whatever its name (naca0010.dat is a file)
+        return ParsedProfile(suffix, t)
     upper = t.upper().replace(" ", "")
     if upper.startswith("NACA"):
         digits = upper[4:]
         if digits.isdigit() and len(digits) in (4, 5):
             return ParsedProfile("naca", digits)
-        return None
-    suffix = t.rsplit(".", 1)[-1].lower() if "." in t else ""
-    if suffix in ("dat", "mat", "csv"):
-        return ParsedProfile(suffix, t)
     return None
