@@ -387,3 +387,40 @@ def test_every_joint_is_driven_and_the_plane_has_thrust(model: tuple[str, Docume
         assert {w.profile for w in doc.wings} == {"flat plate"}
     sim = doc.simulation_view()
     assert len(sim.inputs) == len(doc.joints) + len(doc.thrusters)
+
+
+def _avl_surface(doc: Document, label: str, names: list[str]) -> str:
+    """An AVL surface (flat, mirrored) for wing elements lumped into one straight wing."""
+    poses = _link_poses(doc)
+    first = doc.force_element(names[0])
+    X_RW = poses[first.parent] @ first.origin.matrix()
+    x_le = -(X_RW[0, 3] + 0.25 * first.chord_m)  # AVL's x points aft
+    half_span = sum(doc.force_element(n).span_m for n in names) / 2
+    sections = "".join(f"SECTION\n{x_le} {y} {X_RW[2, 3]} {first.chord_m} 0.0\n" for y in (0.0, half_span))
+    return f"SURFACE\n{label}\n8 1.0 16 -2.0\nYDUPLICATE\n0.0\n{sections}"
+
+
+@pytest.mark.avl
+def test_avl_finds_the_models_stable(model: tuple[str, Document], tmp_path: Path) -> None:
+    """Real AVL on the wing and tail: the CG is ahead of its neutral point, by at least as much
+    as the estimate says (the far-field downwash 2a/(πAR) overstates the downwash at the tail)."""
+    optvl = pytest.importorskip("optvl")
+    name, doc = model
+    _, cg = _centre_of_mass(doc)
+    wings = WING_SURFACES[name]
+    area = sum(doc.force_element(n).area_m2 for n in wings)
+    span = sum(doc.force_element(n).span_m for n in wings)
+    chord = doc.force_element(wings[0]).chord_m
+    geometry = (
+        f"{name}\n0.0\n0 0 0.0\n{area} {chord} {span}\n{-cg[0]} 0.0 {cg[2]}\n"
+        + _avl_surface(doc, "Wing", wings)
+        + _avl_surface(doc, "Tail", TAIL_SURFACES[name])
+    )
+    (tmp_path / "model.avl").write_text(geometry)
+    solver = optvl.OVLSolver(geo_file=str(tmp_path / "model.avl"))
+    solver.set_variable("alpha", 2.0)
+    solver.execute_run()
+    x_np_avl = -solver.get_stab_derivs()["neutral point"]
+    margin_avl = (cg[0] - x_np_avl) / chord
+    margin_estimate = (cg[0] - _neutral_point_x_m(doc, wings, TAIL_SURFACES[name])) / chord
+    assert margin_estimate - 0.01 <= margin_avl <= 0.30, f"{name}: AVL margin {margin_avl:.3f}"
