@@ -88,3 +88,19 @@ def test_glider_tables_are_drake_flat_plates() -> None:
     np.testing.assert_allclose(cL, [0.0, 0.5 * RHO, 0.0], atol=1e-12)
     np.testing.assert_allclose(cD, [0.0, 0.5 * RHO, RHO], atol=1e-12)
     np.testing.assert_allclose(cM, 0.0)
+
+
+def winged_block(wing_xyz=(0.0, 0.0, 0.0), kind: str = "wing", thrust_axis=None) -> SimModel:
+    """The 1 kg block with one wing ``W`` (chord 0.2 m, span 1 m) and optionally a thruster ``T``
+    at its origin (scale 1 N per unit input, input 0–10)."""
+    model = block()
+    cs = 0.05 if kind == "wing_with_control_surface" else None
+    w = wing("W", "block", wing_xyz, 0.2, 1.0, kind=kind, cs_chord=cs)
+    model.wings.append(SimWing(w, "block", pose(wing_xyz)))
+    if cs:
+        model.inputs.append(InputChannel("W", "control_surface", "W", -0.5, 0.5))
+    if thrust_axis is not None:
+        t = Thrust("T", "block", Origin(), tuple(thrust_axis), 1.0, 0.0, 10.0)
+        model.thrusters.append(SimThruster(t, "block", pose(), np.asarray(thrust_axis, float)))
+        model.inputs.append(InputChannel("T", "thrust", "T", 0.0, 10.0))
+    return model

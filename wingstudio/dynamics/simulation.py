@@ -58,6 +58,7 @@ InputLike = Sequence[float] | np.ndarray | Mapping[str, float] | None
 names keep their current value), or ``None`` for "unchanged"."""
 
 _ZERO3 = np.zeros(3)
+_NO_AERO = UniformTable(-math.pi, 1.0 / (2 * math.pi), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
 _PI = math.pi
 
 
@@ -235,6 +236,7 @@ class Simulation:
         self.velocity_names = [f"d/dt {n}" for n in self.position_names]
         self._u = np.zeros(len(self.model.inputs))
         self._table_options = dict(table_options or {})
+        self._aero = aero
         self._build_surfaces(tables or {}, aero)
         self._build_thrusters()
         self._build_joint_inputs()
@@ -254,6 +256,8 @@ class Simulation:
 
     def _table(self, tables: Mapping[str, CoefficientFunction], key: str,
                make: Callable[[], CoefficientFunction]) -> UniformTable:
+        if not self._aero:
+            return _NO_AERO
         fn = tables[key] if key in tables else make()
         try:
             return UniformTable.from_function(fn)
@@ -294,7 +298,6 @@ class Simulation:
         self._surfaces = surfaces
         self.alpha_rad = np.zeros(len(self._wing_surfaces))
         self.airspeed_mps = np.zeros(len(self._wing_surfaces))
-        self._aero = aero
 
     def _build_thrusters(self) -> None:
         channel = {c.target: i for i, c in enumerate(self.model.inputs)
@@ -484,13 +487,9 @@ class Simulation:
         self._loads_valid = False
 
     def reset(self, state: State | None = None) -> None:
-        """Start again from ``state`` (default: at rest at the origin, level); joint servos are
-        set to hold the joints' current positions when ``state`` is given."""
+        """Start again from ``state`` (default: at rest at the origin, level), keeping the input."""
         self._skel.clearExternalForces()
         self.set_state(state if state is not None else self.initial_state())
-        for i, dj, kp, _ in self._joint_inputs:
-            if kp > 0 and state is not None:
-                self._u[i] = min(max(dj.getPosition(0), self._lower[i]), self._upper[i])
         self._apply_inputs(self._u.copy(), force=True)
 
     # --- stepping -----------------------------------------------------------------------------
@@ -510,60 +509,67 @@ class Simulation:
         speed = self.airspeed_mps
         n_wings = len(self._wing_surfaces)
         check = 0.0
-        for _b, bn, surfaces, Fx, Fy, Fz, Tx, Ty, Tz in self._hot:
-            w0, w1, w2, v0, v1, v2 = bn.getSpatialVelocity().tolist()
-            if wind:
-                a0, a1, a2 = bn.getWorldTransform().rotation().T @ self.wind_W_mps
-                v0 -= a0
-                v1 -= a1
-                v2 -= a2
-            for (k, px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, inv, L, D, M,
-                 n) in surfaces:
-                ux = v0 + w1 * pz - w2 * py
-                uy = v1 + w2 * px - w0 * pz
-                uz = v2 + w0 * py - w1 * px
-                vx = r00 * ux + r10 * uy + r20 * uz
-                vz = r02 * ux + r12 * uy + r22 * uz
-                V2 = vx * vx + vz * vz
-                if V2 == 0.0:
-                    a = 0.0
-                    V = 0.0
-                    fx = fy = fz = mx = my = mz = 0.0
-                else:
-                    V = math.sqrt(V2)
-                    a = math.atan2(-vz, vx)
-                    x = (a + _PI) * inv
-                    i = int(x)
-                    if i >= n:
-                        i = n - 1
-                    f = x - i
-                    cl = L[i]
-                    cl += f * (L[i + 1] - cl)
-                    cd = D[i]
-                    cd += f * (D[i + 1] - cd)
-                    cm = M[i]
-                    cm += f * (M[i + 1] - cm)
-                    gx = -V * (cl * vz + cd * vx)
-                    gz = V * (cl * vx - cd * vz)
-                    my_w = -cm * V2
-                    fx = r00 * gx + r02 * gz
-                    fy = r10 * gx + r12 * gz
-                    fz = r20 * gx + r22 * gz
-                    mx = r01 * my_w
-                    my = r11 * my_w
-                    mz = r21 * my_w
-                if k < n_wings:
-                    alpha[k] = a
-                    speed[k] = V
-                surface_loads[k] = (fx, fy, fz, mx, my, mz)
-                Fx += fx
-                Fy += fy
-                Fz += fz
-                Tx += py * fz - pz * fy + mx
-                Ty += pz * fx - px * fz + my
-                Tz += px * fy - py * fx + mz
-            check += Fx + Fy + Fz + Tx + Ty + Tz
-            wrenches.append((bn, np.array((Fx, Fy, Fz)), np.array((Tx, Ty, Tz))))
+        k = -1
+        try:
+            for _b, bn, surfaces, Fx, Fy, Fz, Tx, Ty, Tz in self._hot:
+                w0, w1, w2, v0, v1, v2 = bn.getSpatialVelocity().tolist()
+                if wind:
+                    a0, a1, a2 = bn.getWorldTransform().rotation().T @ self.wind_W_mps
+                    v0 -= a0
+                    v1 -= a1
+                    v2 -= a2
+                for (k, px, py, pz, r00, r01, r02, r10, r11, r12, r20, r21, r22, inv, L, D, M,
+                     n) in surfaces:
+                    ux = v0 + w1 * pz - w2 * py
+                    uy = v1 + w2 * px - w0 * pz
+                    uz = v2 + w0 * py - w1 * px
+                    vx = r00 * ux + r10 * uy + r20 * uz
+                    vz = r02 * ux + r12 * uy + r22 * uz
+                    V2 = vx * vx + vz * vz
+                    if V2 == 0.0:
+                        a = 0.0
+                        V = 0.0
+                        fx = fy = fz = mx = my = mz = 0.0
+                    else:
+                        V = math.sqrt(V2)
+                        a = math.atan2(-vz, vx)
+                        x = (a + _PI) * inv
+                        i = int(x)
+                        if i >= n:
+                            i = n - 1
+                        f = x - i
+                        cl = L[i]
+                        cl += f * (L[i + 1] - cl)
+                        cd = D[i]
+                        cd += f * (D[i + 1] - cd)
+                        cm = M[i]
+                        cm += f * (M[i + 1] - cm)
+                        gx = -V * (cl * vz + cd * vx)
+                        gz = V * (cl * vx - cd * vz)
+                        my_w = -cm * V2
+                        fx = r00 * gx + r02 * gz
+                        fy = r10 * gx + r12 * gz
+                        fz = r20 * gx + r22 * gz
+                        mx = r01 * my_w
+                        my = r11 * my_w
+                        mz = r21 * my_w
+                    if k < n_wings:
+                        alpha[k] = a
+                        speed[k] = V
+                    surface_loads[k] = (fx, fy, fz, mx, my, mz)
+                    Fx += fx
+                    Fy += fy
+                    Fz += fz
+                    Tx += py * fz - pz * fy + mx
+                    Ty += pz * fx - px * fz + my
+                    Tz += px * fy - py * fx + mz
+                check += Fx + Fy + Fz + Tx + Ty + Tz
+                wrenches.append((bn, np.array((Fx, Fy, Fz)), np.array((Tx, Ty, Tz))))
+        except (ValueError, OverflowError):  # int(NaN) or int(inf): the state is not finite
+            name = self._surfaces[k].element if k >= 0 else self.body_names[0]
+            raise DivergenceError(self.time_s, f"force element '{name}'",
+                                  "its airspeed is not finite: the state is NaN or infinite; "
+                                  "reduce the time step or check the inertias") from None
         self._wrenches = wrenches
         self._surface_loads = surface_loads
         self._loads_valid = True
@@ -607,7 +613,7 @@ class Simulation:
             if max(s, w) > worst_speed:
                 worst, worst_speed = name, max(s, w)
         raise DivergenceError(t, f"link '{worst}'",
-                              f"speed or rotation rate {worst_speed:.3g} exceeds the limit of "
+                              f"speed or rotation rate {worst_speed:.6g} exceeds the limit of "
                               f"{self.max_speed_mps:g} (m/s or rad/s); reduce the time step or "
                               "check the element's inertia and coefficients")
 

@@ -1,0 +1,277 @@
+"""The simulator on real DART: free fall, force signs, servos, inputs, planar, divergence, recorder."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from test_dyn_support import block, flat_plate, glider, glider_tables, winged_block
+
+from wingstudio.dynamics import DivergenceError, Recorder, ServoConfig, Simulation, SimulationError
+from wingstudio.dynamics.forces import wing_load
+from wingstudio.dynamics.world import GRAVITY_MPS2
+
+G_W = np.array([0.0, 0.0, -GRAVITY_MPS2])
+
+
+def const_table(cl=0.0, cd=0.0, cm=0.0):
+    return lambda a: (cl + 0 * np.asarray(a), cd + 0 * np.asarray(a), cm + 0 * np.asarray(a))
+
+
+def accelerations(sim: Simulation, state, u=None) -> tuple[np.ndarray, np.ndarray]:
+    """World linear and angular acceleration of the root over one step from ``state``."""
+    sim.reset(state)
+    w0, v0 = sim.velocities()[sim.body_names[0]]
+    sim.step(u)
+    w1, v1 = sim.velocities()[sim.body_names[0]]
+    return (v1 - v0) / sim.dt_s, (w1 - w0) / sim.dt_s
+
+
+def test_free_fall_matches_half_g_t_squared() -> None:
+    dt = 5e-7  # DART's semi-implicit Euler is off by g·t·dt/2: dt/t = 5e-7 relative after 1 s
+    sim = Simulation(block(), dt_s=dt, aero=False)
+    sim.run(1.0)
+    z = sim.root_pose()[2, 3]
+    assert sim.time_s == pytest.approx(1.0)
+    assert abs(z - (-0.5 * GRAVITY_MPS2)) / (0.5 * GRAVITY_MPS2) < 1e-6
+
+
+def test_free_fall_at_1_ms_is_the_exact_semi_implicit_euler_sequence() -> None:
+    sim = Simulation(glider(), aero=False)
+    sim.reset(sim.initial_state(speed_mps=3.0))
+    sim.run(1.0)
+    n, dt = 1000, 1e-3
+    p = sim.root_pose()[:3, 3]
+    np.testing.assert_allclose(p, [3.0, 0.0, -0.5 * GRAVITY_MPS2 * dt * dt * n * (n + 1)],
+                               rtol=1e-9, atol=1e-9)
+
+
+def test_air_from_below_lifts_the_body() -> None:
+    sim = Simulation(winged_block(), tables={"W": flat_plate(0.2)})
+    a, _ = accelerations(sim, sim.initial_state(v_WB_W_mps=(10.0, 0.0, -2.0)))
+    assert a[2] > G_W[2] + 0.5                         # lift beats nothing-but-gravity
+    assert sim.wing_flow()["W"][0] > 0
+
+
+def test_drag_opposes_the_motion() -> None:
+    sim = Simulation(winged_block(), tables={"W": const_table(cd=0.01)})
+    v = np.array([3.0, 4.0, -5.0])
+    rpy = (0.4, -0.3, 1.0)
+    a, _ = accelerations(sim, sim.initial_state(v_WB_W_mps=v, rpy_rad=rpy))
+    aero = a - G_W
+    R_WB = sim.built.bodies["block"].getWorldTransform().rotation()
+    y_W = R_WB[:, 1]
+    v_xz = v - (v @ y_W) * y_W
+    cos = aero @ -v_xz / np.linalg.norm(aero) / np.linalg.norm(v_xz)
+    assert cos == pytest.approx(1.0, abs=1e-3)
+
+
+def test_positive_cm_gives_nose_up_angular_acceleration() -> None:
+    sim = Simulation(winged_block(), tables={"W": const_table(cm=0.001)})
+    _, alpha = accelerations(sim, sim.initial_state(speed_mps=10.0))
+    assert alpha[1] < 0                                # nose-up is a rotation about -y
+    assert alpha[1] == pytest.approx(-0.001 * 100 / 0.02, rel=1e-3)   # -cM·V² / I_yy
+
+
+@pytest.mark.parametrize("rpy", [(0.0, 0.0, 0.0), (0.0, 0.0, math.pi / 2), (0.3, -0.5, 2.0)])
+def test_thrust_accelerates_along_its_axis_and_turns_with_the_body(rpy) -> None:
+    axis_B = np.array([1.0, 0.0, 0.0])
+    sim = Simulation(winged_block(thrust_axis=axis_B), tables={"W": const_table()})
+    a, _ = accelerations(sim, sim.initial_state(rpy_rad=rpy), {"T": 4.0})
+    R_WB = sim.built.bodies["block"].getWorldTransform().rotation()
+    np.testing.assert_allclose(a - G_W, 4.0 * R_WB @ axis_B, atol=1e-6)
+
+
+def test_thrust_input_is_clamped_to_its_limits() -> None:
+    sim = Simulation(winged_block(thrust_axis=(1, 0, 0)), tables={"W": const_table()})
+    sim.step({"T": 1e6})
+    assert sim.input[0] == 10.0
+    sim.step({"T": -3})
+    assert sim.input[0] == 0.0
+
+
+def pitch_rate_after(sim: Simulation, u, duration_s=0.05) -> float:
+    sim.reset(sim.initial_state(speed_mps=7.0))
+    sim.run(duration_s, u)
+    return float(sim.velocities()[sim.body_names[0]][0][1])
+
+
+def test_positive_elevator_deflection_behind_the_cm_pitches_nose_up() -> None:
+    sim = Simulation(glider(), tables=glider_tables())
+    assert pitch_rate_after(sim, {"ElevatorHinge": 0.2}) < 0 < pitch_rate_after(sim, {"ElevatorHinge": -0.2})
+
+
+def test_positive_control_surface_deflection_behind_the_cm_pitches_nose_up() -> None:
+    model = winged_block(wing_xyz=(-0.5, 0.0, 0.0), kind="wing_with_control_surface")
+    tables = {"W": flat_plate(0.2), "W:control_surface": flat_plate(0.05)}
+    sim = Simulation(model, tables=tables)
+    up, down = pitch_rate_after(sim, {"W": 0.3}), pitch_rate_after(sim, {"W": -0.3})
+    assert up < 0 < down
+    sim.step({"W": 5.0})
+    assert sim.input[0] == 0.5                         # clamped to the maximum deflection
+
+
+def test_servo_holds_a_1e_5_kg_elevator_at_the_commanded_angle() -> None:
+    sim = Simulation(glider(), tables=glider_tables())
+    sim.reset(sim.initial_state(speed_mps=7.0))
+    sim.run(0.02, {"ElevatorHinge": 0.3})
+    hinge = sim.built.joints["ElevatorHinge"]
+    assert hinge.getPosition(0) == pytest.approx(0.3, abs=2e-3)
+    sim.run(1.0)
+    assert hinge.getPosition(0) == pytest.approx(0.3, abs=2e-3)
+    assert abs(hinge.getVelocity(0)) < 0.1
+
+
+def test_torque_mode_drives_the_joint() -> None:
+    sim = Simulation(glider(), tables=glider_tables(), servo=ServoConfig(mode="torque"))
+    sim.reset(sim.initial_state())
+    sim.run(0.01, {"ElevatorHinge": 1e-6})
+    assert sim.built.joints["ElevatorHinge"].getVelocity(0) > 0
+
+
+def test_simulator_loads_match_the_reference_force_functions() -> None:
+    tables = glider_tables()
+    sim = Simulation(glider(), tables=tables)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        state = sim.initial_state(v_WB_W_mps=rng.uniform(-15, 15, 3),
+                                  rpy_rad=rng.uniform(-3, 3, 3),
+                                  w_WB_W_radps=rng.uniform(-5, 5, 3),
+                                  joint_positions={"ElevatorHinge": rng.uniform(-0.5, 0.5)})
+        sim.reset(state)
+        loads = sim.element_loads()
+        X = sim.poses()
+        vel = sim.velocities()
+        for w in sim.model.wings:
+            X_WW = X[w.body] @ w.X_BW
+            w_W, v_W = vel[w.body]
+            v_WoW = v_W + np.cross(w_W, X_WW[:3, 3] - X[w.body][:3, 3])
+            ref = wing_load(X_WW[:3, :3], v_WoW, tables[w.element.name])
+            # the simulator interpolates a 0.1° table linearly: ~1e-5 of the load
+            np.testing.assert_allclose(loads[w.element.name].force_W, ref.force_F,
+                                       atol=1e-4 * np.linalg.norm(ref.force_F) + 1e-12)
+            np.testing.assert_allclose(loads[w.element.name].p_WE, X_WW[:3, 3], atol=1e-12)
+            assert sim.wing_flow()[w.element.name][0] == pytest.approx(float(ref.alpha_rad),
+                                                                      abs=1e-9)
+
+
+def test_newton_total_force_is_mass_times_com_acceleration() -> None:
+    """Element loads reported in world are what DART applies: Σ F + m·g = m·a_cm."""
+    sim = Simulation(glider(elevator_joint=False, thrust=True), tables=glider_tables())
+    state = sim.initial_state(v_WB_W_mps=(8.0, 1.0, -1.5), rpy_rad=(0.2, 0.1, 0.3))
+    sim.reset(state)
+    sim.step({"Prop": 30.0})
+    sim.reset(state)
+    total = sum(load.force_W for load in sim.element_loads().values())
+    body = sim.built.bodies["fuselage"]
+    c0 = body.getCOMLinearVelocity()
+    sim.step()
+    a_cm = (body.getCOMLinearVelocity() - c0) / sim.dt_s
+    np.testing.assert_allclose(a_cm, total / 0.08 + G_W, rtol=2e-3, atol=2e-3)
+
+
+def test_wind_is_the_same_as_moving_through_still_air() -> None:
+    model = winged_block()
+    still = Simulation(model, tables={"W": flat_plate(0.2)})
+    windy = Simulation(winged_block(), tables={"W": flat_plate(0.2)}, wind_W_mps=(-10.0, 0, 2.0))
+    a_still, _ = accelerations(still, still.initial_state(v_WB_W_mps=(10.0, 0.0, -2.0)))
+    a_windy, _ = accelerations(windy, windy.initial_state())
+    np.testing.assert_allclose(a_windy, a_still, atol=1e-9)
+
+
+def test_planar_and_3d_agree_for_a_symmetric_glider() -> None:
+    runs = {}
+    for planar in (False, True):
+        sim = Simulation(glider(), planar=planar, tables=glider_tables())
+        sim.reset(sim.initial_state(speed_mps=7.0, rpy_rad=(0.0, -0.05, 0.0)))
+        rec = sim.run(2.0, {"ElevatorHinge": 0.15}, recorder=Recorder(sim, element_loads=False))
+        runs[planar] = np.column_stack([rec.column("x"), rec.column("z"), rec.column("pitch_deg")])
+    assert np.ptp(runs[False][:, 0]) > 10                 # it flew
+    np.testing.assert_allclose(runs[True][:, :2], runs[False][:, :2], atol=1e-3)
+    np.testing.assert_allclose(np.radians(runs[True][:, 2]), np.radians(runs[False][:, 2]), atol=1e-3)
+
+
+def test_planar_refuses_an_out_of_plane_start() -> None:
+    sim = Simulation(glider(), planar=True, tables=glider_tables())
+    with pytest.raises(SimulationError, match="x-z plane"):
+        sim.initial_state(rpy_rad=(0.1, 0.0, 0.0))
+
+
+def test_runaway_stops_with_an_error_naming_time_and_link() -> None:
+    sim = Simulation(winged_block(thrust_axis=(1, 0, 0)), tables={"W": const_table()},
+                     max_speed_mps=20.0)
+    with pytest.raises(DivergenceError, match=r"t = \d\.\d+ s in link 'block'") as info:
+        sim.run(10.0, {"T": 10.0})
+    # thrust 10 m/s² along x and gravity: |a| = 14.0 m/s², so 20 m/s after 1.43 s
+    assert info.value.time_s == pytest.approx(20.0 / math.hypot(10.0, GRAVITY_MPS2), abs=2e-3)
+
+
+def test_non_finite_state_is_reported() -> None:
+    sim = Simulation(winged_block(), tables={"W": flat_plate(0.2)})
+    state = sim.initial_state(speed_mps=5.0)
+    state.v[3] = math.nan
+    sim.reset(state)
+    with pytest.raises(DivergenceError, match="force element 'W'|not finite"):
+        sim.step()
+
+
+def test_input_errors_name_the_inputs() -> None:
+    sim = Simulation(glider(), tables=glider_tables())
+    with pytest.raises(SimulationError, match="ElevatorHinge"):
+        sim.step({"elevator": 0.1})
+    with pytest.raises(SimulationError, match="1 entries|takes 1"):
+        sim.step([0.1, 0.2])
+
+
+def test_state_round_trips() -> None:
+    sim = Simulation(glider(), tables=glider_tables())
+    sim.reset(sim.initial_state(speed_mps=7.0))
+    sim.run(0.3, {"ElevatorHinge": 0.1})
+    saved = sim.state
+    sim.run(0.3)
+    after = sim.state
+    sim.reset(saved)
+    sim.run(0.3)
+    np.testing.assert_allclose(sim.state.vector(), after.vector(), atol=1e-12)
+    assert len(saved.vector()) == 2 * len(sim.position_names)
+
+
+def test_input_matrix_thrust_column_is_the_generalised_thrust_force() -> None:
+    sim = Simulation(winged_block(thrust_axis=(0.0, 0.6, 0.8)), tables={"W": const_table()})
+    state = sim.initial_state(rpy_rad=(0.3, 0.2, -0.4), w_WB_W_radps=(0.5, 0.1, 0.0))
+    sim.reset(state)
+    B = sim.input_matrix()
+    sim.step({"T": 2.0})
+    with_thrust = sim.state.v
+    sim.reset(state)
+    sim.step({"T": 0.0})
+    sim.reset(state)
+    sim._skel.setForces(B[:, 0] * 2.0)
+    sim.step()
+    np.testing.assert_allclose(sim.state.v, with_thrust, atol=1e-9)
+
+
+def test_ground_stops_a_falling_block() -> None:
+    sim = Simulation(block(), aero=False, ground_z_m=0.0)
+    sim.reset(sim.initial_state(p_WB_m=(0.0, 0.0, 0.5)))
+    sim.run(1.5)
+    assert sim.root_pose()[2, 3] == pytest.approx(0.1, abs=0.02)   # resting on its 0.2 m box
+
+
+def test_recorder_writes_the_documented_columns(tmp_path) -> None:
+    sim = Simulation(glider(), tables=glider_tables())
+    sim.reset(sim.initial_state(speed_mps=7.0))
+    rec = sim.run(0.1, {"ElevatorHinge": 0.1}, recorder=Recorder(sim))
+    assert len(rec) == 101
+    csv_path = rec.to_csv(tmp_path / "traj.csv")
+    header = csv_path.read_text().splitlines()[0].split(",")
+    assert header == ["t", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg", "vx", "vy", "vz",
+                      "alpha_deg:Wing_force", "airspeed:Wing_force",
+                      "alpha_deg:Elevator_force", "airspeed:Elevator_force"]
+    data = np.loadtxt(csv_path, delimiter=",", skiprows=1)
+    assert data.shape == (101, 14)
+    assert data[0, 7] == pytest.approx(7.0) and data[-1, 0] == pytest.approx(0.1)
+    npz = np.load(rec.to_npz(tmp_path / "traj.npz"))
+    assert npz["q"].shape == (101, 7) and npz["force_W:Wing_force"].shape == (101, 3)
+    np.testing.assert_allclose(npz["z"], data[:, 3])
