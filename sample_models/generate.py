@@ -117,8 +117,12 @@ def _fan_cap(centre: int, ring_offset: int, n_around: int, flip: bool) -> np.nda
 
 
 def _solid(vertices: np.ndarray, faces: np.ndarray, what: str) -> trimesh.Trimesh:
-    """A closed, consistently wound, outward-facing mesh; raises if the construction is not one."""
-    mesh = trimesh.Trimesh(vertices=vertices, faces=faces, process=True)
+    """A closed, consistently wound, outward-facing mesh; raises if the construction is not one.
+
+    Vertices are rounded to 0.1 µm so that last-bit differences between maths libraries (sin, cos
+    of the section and ring stations) cannot change the bytes of the STL files.
+    """
+    mesh = trimesh.Trimesh(vertices=np.round(vertices, 7), faces=faces, process=True)
     if mesh.volume < 0.0:
         mesh.invert()
     if not mesh.is_volume:

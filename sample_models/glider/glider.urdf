@@ -8,7 +8,7 @@
     <inertial>
       <origin xyz="-0.000123 0 0.00282" rpy="0 0 0"/>
       <mass value="0.10942"/>
-      <inertia ixx="0.00032041" ixy="0" ixz="7.85314e-06" iyy="0.00101469" iyz="0" izz="0.00130738"/>
+      <inertia ixx="0.000320411" ixy="0" ixz="7.85313e-06" iyy="0.00101469" iyz="0" izz="0.00130738"/>
     </inertial>
     <visual name="fuselage">
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -54,7 +54,7 @@
     <inertial>
       <origin xyz="-0.013638 0 0" rpy="0 0 0"/>
       <mass value="0.00147283"/>
-      <inertia ixx="7.07045e-06" ixy="0" ixz="0" iyy="5.21162e-07" iyz="0" izz="7.58988e-06"/>
+      <inertia ixx="7.07043e-06" ixy="0" ixz="0" iyy="5.21159e-07" iyz="0" izz="7.58985e-06"/>
     </inertial>
     <visual name="elevator">
       <origin xyz="0 0 0" rpy="0 0 0"/>

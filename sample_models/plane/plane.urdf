@@ -47,8 +47,8 @@
   <link name="left_wing">
     <inertial>
       <origin xyz="-0.030663 0.2 0.002805" rpy="0 0 0"/>
-      <mass value="0.0373137"/>
-      <inertia ixx="0.000498543" ixy="0" ixz="1.04522e-07" iyy="6.78155e-05" iyz="0" izz="0.000564303"/>
+      <mass value="0.0373136"/>
+      <inertia ixx="0.000498543" ixy="0" ixz="1.04517e-07" iyy="6.78155e-05" iyz="0" izz="0.000564303"/>
     </inertial>
     <visual name="left_wing">
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -69,8 +69,8 @@
   <link name="right_wing">
     <inertial>
       <origin xyz="-0.030663 -0.2 0.002805" rpy="0 0 0"/>
-      <mass value="0.0373137"/>
-      <inertia ixx="0.000498543" ixy="0" ixz="1.04522e-07" iyy="6.78155e-05" iyz="0" izz="0.000564303"/>
+      <mass value="0.0373136"/>
+      <inertia ixx="0.000498543" ixy="0" ixz="1.04517e-07" iyy="6.78155e-05" iyz="0" izz="0.000564303"/>
     </inertial>
     <visual name="right_wing">
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -92,7 +92,7 @@
     <inertial>
       <origin xyz="-0.017048 0 0" rpy="0 0 0"/>
       <mass value="0.0064724"/>
-      <inertia ixx="4.85731e-05" ixy="0" ixz="0" iyy="3.60273e-06" iyz="0" izz="5.21156e-05"/>
+      <inertia ixx="4.85732e-05" ixy="0" ixz="0" iyy="3.60273e-06" iyz="0" izz="5.21156e-05"/>
     </inertial>
     <visual name="elevator">
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -113,7 +113,7 @@
   <link name="rudder">
     <inertial>
       <origin xyz="-0.015343 0.08 0" rpy="0 0 0"/>
-      <mass value="0.00310675"/>
+      <mass value="0.00310674"/>
       <inertia ixx="6.64219e-06" ixy="0" ixz="0" iyy="1.40349e-06" iyz="0" izz="8.01674e-06"/>
     </inertial>
     <visual name="rudder">
