@@ -54,7 +54,7 @@ A0_PER_RAD = 2.0 * math.pi  # thin-aerofoil section lift slope
 TARGET_STATIC_MARGIN = 0.10  # fraction of the wing chord
 
 FOAM_KG_M3 = 35.0  # EPP / Depron foam: wings and tail of both models
-GLIDER_FUSELAGE_KG_M3 = 150.0  # balsa-skinned foam pod with servo and receiver smeared in
+GLIDER_FUSELAGE_KG_M3 = 150.0  # balsa-skinned foam fuselage with servo and receiver smeared in
 PLANE_FUSELAGE_KG_M3 = 180.0  # foam fuselage with servos, ESC and wiring smeared in
 GLIDER_BATTERY_KG = 0.035  # 1S LiPo and receiver
 PLANE_BATTERY_KG = 0.075  # 3S 850 mAh LiPo
@@ -519,7 +519,7 @@ def balance(
 
 
 def build_glider() -> Aircraft:
-    """Perching glider after Drake's GliderBalanced: pod fuselage, shoulder wing, all-moving tail.
+    """Perching glider after Drake's GliderBalanced: slender fuselage, shoulder wing, all-moving tail.
 
     Root frame: the wing's quarter chord at the fuselage centre line. Wing and tail are thin foam
     plates (NACA 0004 sections, 4 % thick) flown as ``flat plate`` force elements.
