@@ -61,7 +61,7 @@ PLANE_BATTERY_KG = 0.075  # 3S 850 mAh LiPo
 PLANE_MOTOR_KG = 0.050  # outrunner with propeller
 
 RUDDER_RPY = (1.5708, 0.0, 0.0)  # Drake's Plane.URDF: the rudder link's y axis points up
-RUDDER_DAT = "n0010.dat"  # UIUC-style name of the shipped NACA 0010 coordinate file
+RUDDER_DAT = "naca0010.dat"  # the shipped NACA 0010 coordinate file (named like UIUC's)
 CLEARANCE_M = 0.002  # gap between parts of different links
 
 COLOURS: dict[str, tuple[float, float, float, float]] = {
@@ -570,7 +570,7 @@ def build_plane() -> Aircraft:
 
     Root frame: the wing panels' hinge line (their quarter chord) at the fuselage centre line.
     NACA 2412 wing panels, all-moving NACA 0009 elevator, all-moving rudder whose section is the
-    shipped ``n0010.dat`` (NACA 0010 coordinates); a nose motor with a thrust element.
+    shipped ``naca0010.dat``; a nose motor with a thrust element.
     """
     wing_chord, panel_span = 0.18, 0.40
     tail_chord, tail_span = 0.10, 0.30

@@ -326,10 +326,10 @@ def test_wings_match_their_meshes(model: tuple[str, Document]) -> None:
 
 def _section(doc: Document, profile: str) -> np.ndarray | None:
     """Unit-chord coordinates the mesh should be lofted from, or None for a flat plate."""
-    if profile.upper().startswith("NACA"):
-        return naca_coordinates(profile[4:])
     if profile.endswith(".dat"):
         return read_dat(doc.resolve(profile))
+    if profile.upper().startswith("NACA"):
+        return naca_coordinates(profile[4:])
     return None
 
 
@@ -354,7 +354,7 @@ def test_meshes_use_the_profile_sections(model: tuple[str, Document]) -> None:
 
 
 def test_dat_profile_is_naca_0010_in_selig_order() -> None:
-    xy = read_dat(SAMPLES / "plane" / "n0010.dat")
+    xy = read_dat(SAMPLES / "plane" / "naca0010.dat")
     np.testing.assert_allclose(xy, naca_coordinates("0010"), atol=1e-6)
     assert xy[0, 0] == pytest.approx(1.0) and xy[0, 1] > 0.0 > xy[-1, 1]
 
@@ -382,7 +382,7 @@ def test_every_joint_is_driven_and_the_plane_has_thrust(model: tuple[str, Docume
         (thrust,) = doc.thrusters
         assert thrust.kind == "thrust" and thrust.lower_limit == 0.0 and thrust.upper_limit > 0
         assert thrust.axis == (1.0, 0.0, 0.0) and thrust.scale_factor > 0.0
-        assert {w.profile for w in doc.wings} >= {"NACA2412", "n0010.dat"}
+        assert {w.profile for w in doc.wings} >= {"NACA2412", "naca0010.dat"}
     else:
         assert {w.profile for w in doc.wings} == {"flat plate"}
     sim = doc.simulation_view()

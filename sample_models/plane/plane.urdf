@@ -180,7 +180,7 @@
     </wing>
   </force_element>
   <force_element name="rudder_force">
-    <wing profile="n0010.dat" chord="0.09" span="0.16" stall_angle="10" nominal_speed="11">
+    <wing profile="naca0010.dat" chord="0.09" span="0.16" stall_angle="10" nominal_speed="11">
       <parent link="rudder"/>
       <origin xyz="0 0.08 0" rpy="0 0 0"/>
     </wing>
