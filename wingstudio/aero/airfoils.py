@@ -29,6 +29,7 @@ __all__ = [
     "camber_line",
     "naca_camber",
     "naca_coordinates",
+    "normalise",
     "parse_profile",
     "read_dat",
 ]
@@ -215,7 +216,7 @@ def camber_line(code_or_coords: str | np.ndarray, n: int = 41) -> np.ndarray:
     if isinstance(code_or_coords, str):
         yc, _ = naca_camber(code_or_coords, x)
         return np.column_stack([x, yc])
-    xy = _normalise(np.asarray(code_or_coords, dtype=float))
+    xy = normalise(np.asarray(code_or_coords, dtype=float))
     upper, lower = _split_surfaces(xy)
     y_up = np.interp(x, *_monotone(upper))
     y_lo = np.interp(x, *_monotone(lower))
@@ -228,7 +229,7 @@ def _monotone(surface: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return x, surface[idx, 1]
 
 
-def _normalise(xy: np.ndarray) -> np.ndarray:
+def normalise(xy: np.ndarray) -> np.ndarray:
     """Coordinates scaled and shifted to a unit chord from the leading edge (min x) to x=1."""
     i_le = int(np.argmin(xy[:, 0]))
     le = xy[i_le]

@@ -1,0 +1,197 @@
+"""Finite-wing coefficients from real AVL (the ``optvl`` package: AVL compiled as a module).
+
+The wing is rectangular, untwisted and unswept, of the exact chord and span given (no rounding),
+mirrored about its root (``YDUPLICATE``), with the profile's camber line (zero thickness, as a
+vortex lattice sees it). The geometry file comes from ``templates/avl_wing.avl``.
+
+Conventions: α in degrees; reference area S = c·b, chord c, span b; moment reference at the
+quarter chord of the root (the wing origin), C_m positive nose up (aerodynamic convention).
+CDi is AVL's Trefftz-plane induced drag, and e = CL²/(π·AR·CDi) its span efficiency.
+
+Example::
+
+    result = run_avl(chord_m=0.25, span_m=2.0, alpha_max_deg=10)
+    result.CL_alpha_per_rad        # ≈ 4.58 for this aspect-ratio-8 flat wing
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from string import Template
+
+import numpy as np
+
+__all__ = ["AvlError", "AvlResult", "avl_version", "run_avl"]
+
+TEMPLATE_DIR = Path(__file__).resolve().parents[2] / "templates"
+N_CHORD = 8
+"""Chordwise vortices (Drake's value)."""
+N_SPAN = 20
+"""Spanwise vortices per half wing, sine-spaced toward the tip (Drake used 16 over the span)."""
+N_ANGLES = 25
+"""Angles from −α_s to α_s (Drake's α_s/12 steps)."""
+
+
+_LOCK = threading.Lock()
+"""optvl loads a private copy of AVL per solver; that loading is not thread-safe."""
+
+
+class AvlError(RuntimeError):
+    """``optvl`` is missing or AVL failed on the wing; the message says which."""
+
+
+@dataclass(frozen=True)
+class AvlResult:
+    """AVL's finite-wing coefficients over α, and the linear fit through them.
+
+    ``CL_alpha_per_rad`` and ``alpha0_deg`` (zero-lift angle) come from a line through the three
+    angles nearest 0°; ``e`` is the span efficiency at the angle of most lift (it varies by less
+    than 0.1 % over the sweep). ``files`` holds the geometry
+    file, the camber-line file and a text table of the results (name → text).
+    """
+
+    alpha_deg: np.ndarray
+    CL: np.ndarray
+    CDi: np.ndarray
+    CM: np.ndarray
+    e: float
+    CL_alpha_per_rad: float
+    alpha0_deg: float
+    aspect_ratio: float
+    version: str
+    elapsed_s: float
+    files: dict[str, str] = field(default_factory=dict)
+
+
+def avl_version() -> str | None:
+    """``"optvl 2.5.0"``, or None when optvl is not installed."""
+    try:
+        return f"optvl {metadata.version('optvl')}"
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def _camber_file(camber: np.ndarray) -> str:
+    """A zero-thickness 'airfoil' (both surfaces on the camber line), Selig order, for AFILE."""
+    upper = camber[::-1]
+    lower = camber[1:]
+    points = np.vstack([upper, lower])
+    return "WSCAMBER\n" + "\n".join(f"{x:.7f} {y:.7f}" for x, y in points) + "\n"
+
+
+def _geometry(chord_m: float, span_m: float, camber_path: Path | None) -> str:
+    camber = f"AFILE\n{camber_path}" if camber_path is not None else ""
+    template = Template((TEMPLATE_DIR / "avl_wing.avl").read_text())
+    return template.substitute(
+        title="WingStudio rectangular wing",
+        area_m2=repr(chord_m * span_m),
+        chord_m=repr(chord_m),
+        span_m=repr(span_m),
+        half_span_m=repr(span_m / 2.0),
+        xref_m=repr(chord_m / 4.0),
+        n_chord=N_CHORD,
+        n_span=N_SPAN,
+        camber=camber,
+    )
+
+
+def run_avl(
+    chord_m: float,
+    span_m: float,
+    alpha_max_deg: float,
+    camber: np.ndarray | None = None,
+) -> AvlResult:
+    """Run AVL on a rectangular wing over α = −``alpha_max_deg`` … ``alpha_max_deg``.
+
+    ``camber`` is the mean line ``(n, 2)`` of unit chord from LE to TE (see
+    :func:`wingstudio.aero.airfoils.camber_line`); None means a flat plate.
+    """
+    if not (chord_m > 0 and span_m > 0):
+        raise AvlError(
+            f"AVL wing needs chord and span > 0 (got chord {chord_m} m, span {span_m} m)"
+        )
+    try:
+        from optvl import OVLSolver
+    except ImportError as exc:
+        raise AvlError(
+            "optvl (AVL as a Python module) is not installed: pip install optvl"
+        ) from exc
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="wsa") as tmp:
+        folder = Path(tmp)
+        files: dict[str, str] = {}
+        camber_path = None
+        if camber is not None and np.any(np.abs(camber[:, 1]) > 1e-9):
+            camber_path = folder / "c.dat"
+            files["c.dat"] = _camber_file(np.asarray(camber, dtype=float))
+            camber_path.write_text(files["c.dat"])
+        files["wing.avl"] = _geometry(chord_m, span_m, camber_path)
+        (folder / "wing.avl").write_text(files["wing.avl"])
+        try:
+            with _LOCK:
+                solver = _load_solver(OVLSolver, folder / "wing.avl")
+                rows = _sweep(solver, alpha_max_deg)
+        except Exception as exc:  # optvl raises plain Exceptions and Fortran errors alike
+            raise AvlError(
+                f"AVL failed on the wing (chord {chord_m} m, span {span_m} m): {exc}"
+            ) from exc
+    return _result(rows, chord_m, span_m, files, start)
+
+
+def _load_solver(solver_class: type, geometry: Path):
+    """An ``OVLSolver`` for ``geometry``. optvl copies AVL into a fresh package in the temporary
+    folder and refuses ("tmp directory collision") when that folder is itself on ``sys.path``
+    (a script run from /tmp), so the folder is hidden from ``sys.path`` while it loads."""
+    tmp = os.path.realpath(tempfile.gettempdir())
+    saved = list(sys.path)
+    sys.path[:] = [p for p in saved if os.path.realpath(p or os.curdir) != tmp]
+    try:
+        return solver_class(geo_file=str(geometry))
+    finally:
+        sys.path[:] = saved
+
+
+def _sweep(solver, alpha_max_deg: float) -> np.ndarray:
+    """Rows (alpha_deg, CL, CDi, Cm, e) over the angle sweep."""
+    rows = []
+    for alpha in np.linspace(-alpha_max_deg, alpha_max_deg, N_ANGLES):
+        solver.set_variable("alpha", float(alpha))
+        solver.execute_run()
+        forces = solver.get_total_forces()
+        rows.append((alpha, forces["CL"], forces["CDff"], forces["Cm"], forces["e"]))
+    table = np.array(rows, dtype=float)
+    if not np.all(np.isfinite(table)):
+        raise AvlError("AVL returned non-finite coefficients")
+    return table
+
+
+def _result(
+    rows: np.ndarray, chord_m: float, span_m: float, files: dict[str, str], start: float
+) -> AvlResult:
+    alpha_deg, cl, cdi, cm, e = rows.T
+    near_zero = np.argsort(np.abs(alpha_deg))[:3]  # the slope at small angles, as tabulated
+    slope_per_deg, intercept = np.polyfit(alpha_deg[near_zero], cl[near_zero], 1)
+    e_most_lift = float(e[np.argmax(np.abs(cl))])
+    files["results.txt"] = "alpha_deg CL CDi Cm e\n" + "\n".join(
+        " ".join(f"{v:.6f}" for v in row) for row in rows
+    )
+    return AvlResult(
+        alpha_deg=alpha_deg,
+        CL=cl,
+        CDi=cdi,
+        CM=cm,
+        e=e_most_lift,
+        CL_alpha_per_rad=float(np.degrees(slope_per_deg)),
+        alpha0_deg=float(-intercept / slope_per_deg),
+        aspect_ratio=span_m / chord_m,
+        version=avl_version() or "unknown",
+        elapsed_s=time.perf_counter() - start,
+        files=files,
+    )

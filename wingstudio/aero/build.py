@@ -1,0 +1,737 @@
+"""Build a wing's coefficient table: section polar, finite wing, 360° composition, cache.
+
+Stages and their fallbacks (each fallback is a warning naming the stage, and makes the result
+``provenance.approximate``):
+
+==============  =========================  ==============================================
+stage           program                    fallback
+==============  =========================  ==============================================
+section         XFOIL (viscous, Re, M)     NeuralFoil if installed, else thin-airfoil theory
+finite wing     AVL (optvl)                Prandtl lifting line (Glauert series)
+post stall      flat plate, moving x_cp    —
+==============  =========================  ==============================================
+
+A ``flat plate`` profile is analytic (C_L = sin 2α, C_D = 2 sin²α, as Drake); ``.mat`` and
+``.csv`` profiles are tables (completed by the post-stall plate where they stop short).
+
+Example::
+
+    spec = WingSpec("NACA2412", chord_m=0.2, span_m=1.0, stall_angle_deg=12,
+                    nominal_speed_mps=12)
+    table = build_table(spec)
+    table.provenance.figures["CL_alpha_wing_per_rad"]
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import airfoils, compose, tabulated, theory
+from . import avl as avl_program
+from . import xfoil as xfoil_program
+from .table import GRID_POINTS, RHO_KG_M3, CoefficientTable, Provenance, Stage
+
+__all__ = [
+    "KINEMATIC_VISCOSITY_M2_S",
+    "SPEED_OF_SOUND_MPS",
+    "AeroInputError",
+    "BuildOptions",
+    "WingSpec",
+    "build_table",
+    "build_tables",
+    "default_cache_dir",
+]
+
+KINEMATIC_VISCOSITY_M2_S = 1.44e-5
+"""Drake's ν: Re = V·c/ν."""
+SPEED_OF_SOUND_MPS = 341.0
+"""Drake's speed of sound: M = V/341."""
+MAX_SECTION_STALL_DEG = 25.0
+"""Sections are analysed to at most this angle; larger stall angles are clipped (warning)."""
+MODEL_VERSION = "1"
+"""Bump when the composition changes, to invalidate cached tables."""
+SECTION_STEP_DEG = 0.5
+
+
+class AeroInputError(ValueError):
+    """A wing whose inputs cannot make a table (bad profile, missing file, chord ≤ 0, ...).
+
+    ``tables`` holds the tables that were built when several wings were asked for.
+    """
+
+    def __init__(self, message: str, tables: dict[str, CoefficientTable] | None = None) -> None:
+        super().__init__(message)
+        self.tables = tables or {}
+
+
+@dataclass(frozen=True)
+class WingSpec:
+    """The inputs of one wing's table, as in Drake's ``<wing>`` element.
+
+    ``profile`` is ``flat plate``, ``NACAxxxx``/``NACAxxxxx``, or a ``.dat``/``.mat``/``.csv``
+    path (relative paths against ``base_dir``, the URDF's folder). Lengths in m, stall angle in
+    degrees (≥ 180 on a flat plate: no post-stall moment), speed in m/s.
+    """
+
+    profile: str
+    chord_m: float
+    span_m: float
+    stall_angle_deg: float
+    nominal_speed_mps: float
+    base_dir: Path = field(default_factory=Path.cwd)
+    name: str = "wing"
+    control_surface_chord_m: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "base_dir", Path(self.base_dir))
+        checks = [
+            ("chord", self.chord_m, "m"),
+            ("span", self.span_m, "m"),
+            ("stall_angle", self.stall_angle_deg, "degrees"),
+            ("nominal_speed", self.nominal_speed_mps, "m/s"),
+        ]
+        for attribute, value, unit in checks:
+            if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
+                raise AeroInputError(
+                    f"wing '{self.name}': {attribute}={value!r} {unit}; it must be a number > 0 "
+                    f"(fix the {attribute} attribute of its <wing> element)"
+                )
+
+    @property
+    def area_m2(self) -> float:
+        return self.chord_m * self.span_m
+
+    @property
+    def aspect_ratio(self) -> float:
+        return self.span_m / self.chord_m
+
+    @property
+    def reynolds(self) -> float:
+        return self.nominal_speed_mps * self.chord_m / KINEMATIC_VISCOSITY_M2_S
+
+    @property
+    def mach(self) -> float:
+        return self.nominal_speed_mps / SPEED_OF_SOUND_MPS
+
+    @classmethod
+    def from_wing(cls, wing: Any, base_dir: str | Path) -> WingSpec:
+        """From a ``wingstudio.model.Wing`` view (fields profile, chord_m, span_m, ...)."""
+        return cls(
+            profile=wing.profile,
+            chord_m=wing.chord_m,
+            span_m=wing.span_m,
+            stall_angle_deg=wing.stall_angle_deg,
+            nominal_speed_mps=wing.nominal_speed_mps,
+            base_dir=Path(base_dir),
+            name=wing.name,
+            control_surface_chord_m=wing.control_surface_chord_m,
+        )
+
+
+@dataclass(frozen=True)
+class BuildOptions:
+    """How to build: which programs may run, their limits, where the cache lives."""
+
+    xfoil: bool = True
+    avl: bool = True
+    neuralfoil: bool = True
+    xfoil_timeout_s: float = xfoil_program.DEFAULT_TIMEOUT_S
+    xfoil_executable: str | None = None
+    cache_dir: Path | None = None
+    use_cache: bool = True
+
+
+def default_cache_dir() -> Path:
+    """``$WINGSTUDIO_CACHE_DIR``, else ``$XDG_CACHE_HOME/wingstudio``, else ``~/.cache/wingstudio``."""
+    if os.environ.get("WINGSTUDIO_CACHE_DIR"):
+        return Path(os.environ["WINGSTUDIO_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "wingstudio"
+
+
+# ---------------------------------------------------------------------------------------------
+# Cache
+
+
+def _file_digest(path: Path | None) -> str:
+    if path is None or not path.is_file():
+        return ""
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _neuralfoil_version() -> str | None:
+    from importlib import metadata
+
+    try:
+        return metadata.version("neuralfoil")
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def cache_key(spec: WingSpec, options: BuildOptions) -> str:
+    """Hash of every input that changes the table: the spec (not its name), the profile file's
+    bytes, the options, the programs' versions, the templates and :data:`MODEL_VERSION`."""
+    profile = _profile(spec)
+    templates = sorted((xfoil_program.TEMPLATE_DIR).glob("*"))
+    payload = {
+        "model": MODEL_VERSION,
+        "profile": profile.code or profile.kind
+        if profile.kind in ("naca", "flat_plate")
+        else str(profile.path),
+        "file": _file_digest(profile.path),
+        "chord_m": spec.chord_m,
+        "span_m": spec.span_m,
+        "stall_deg": spec.stall_angle_deg,
+        "speed_mps": spec.nominal_speed_mps,
+        "xfoil": xfoil_program.xfoil_version(options.xfoil_executable) if options.xfoil else None,
+        "xfoil_timeout_s": options.xfoil_timeout_s,
+        "avl": avl_program.avl_version() if options.avl else None,
+        "neuralfoil": _neuralfoil_version() if options.neuralfoil else None,
+        "templates": [_file_digest(t) for t in templates if t.name.startswith(("xfoil", "avl"))],
+        "grid": GRID_POINTS,
+        "rho": RHO_KG_M3,
+    }
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:32]
+
+
+def _cache_path(options: BuildOptions, key: str) -> Path:
+    return (options.cache_dir or default_cache_dir()) / "tables" / f"{key}.npz"
+
+
+def _store(table: CoefficientTable, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
+    os.close(fd)
+    table.save(tmp)
+    os.replace(tmp, path)
+
+
+# ---------------------------------------------------------------------------------------------
+# Stages
+
+
+@dataclass
+class _Section:
+    """A section polar over α_e (rad) and what made it."""
+
+    alpha_rad: np.ndarray
+    cl: np.ndarray
+    cd: np.ndarray
+    cm: np.ndarray
+    stage: Stage
+    warnings: list[str]
+    files: dict[str, str]
+    unconverged: int = 0
+
+
+def _profile(spec: WingSpec) -> airfoils.Profile:
+    try:
+        return airfoils.parse_profile(spec.profile, spec.base_dir)
+    except airfoils.AirfoilError as exc:
+        raise AeroInputError(f"wing '{spec.name}': {exc}") from exc
+
+
+def _coordinates(spec: WingSpec, profile: airfoils.Profile) -> np.ndarray:
+    """Unit-chord Selig coordinates of a NACA or ``.dat`` profile."""
+    try:
+        if profile.kind == "naca":
+            return airfoils.naca_coordinates(profile.code or "")
+        if not profile.path or not profile.path.is_file():
+            raise airfoils.AirfoilError(
+                f"{profile.path}: airfoil file not found (the profile is resolved against "
+                f"the URDF's folder {spec.base_dir})"
+            )
+        return airfoils.normalise(airfoils.read_dat(profile.path))
+    except airfoils.AirfoilError as exc:
+        raise AeroInputError(f"wing '{spec.name}': {exc}") from exc
+
+
+def _section_xfoil(
+    spec: WingSpec, coords: np.ndarray, stall_deg: float, options: BuildOptions
+) -> _Section:
+    polar = xfoil_program.run_polar(
+        coords,
+        spec.reynolds,
+        spec.mach,
+        stall_deg,
+        step_deg=SECTION_STEP_DEG,
+        timeout_s=options.xfoil_timeout_s,
+        executable=options.xfoil_executable,
+    )
+    detail = (
+        f"Re {spec.reynolds:.4g}, M {spec.mach:.3f}, {polar.n_requested} angles, "
+        f"{polar.n_unconverged} unconverged dropped; {polar.mode}; " + "; ".join(polar.attempts)
+    )
+    stage = Stage("section", "XFOIL", polar.version, polar.elapsed_s, False, detail)
+    return _Section(
+        np.radians(polar.alpha_deg),
+        polar.CL,
+        polar.CD,
+        polar.CM,
+        stage,
+        list(polar.warnings),
+        {f"xfoil/{k}": v for k, v in polar.files.items()},
+        polar.n_unconverged,
+    )
+
+
+def _section_neuralfoil(spec: WingSpec, coords: np.ndarray, stall_deg: float) -> _Section:
+    import neuralfoil
+
+    start = time.perf_counter()
+    alpha_deg = np.arange(-stall_deg, stall_deg + 1e-9, SECTION_STEP_DEG)
+    result = neuralfoil.get_aero_from_coordinates(
+        coordinates=coords, alpha=alpha_deg, Re=spec.reynolds, model_size="large"
+    )
+    stage = Stage(
+        "section",
+        "NeuralFoil",
+        _neuralfoil_version() or "",
+        time.perf_counter() - start,
+        True,
+        f"Re {spec.reynolds:.4g}, {len(alpha_deg)} angles",
+    )
+    return _Section(
+        np.radians(alpha_deg),
+        np.asarray(result["CL"]),
+        np.maximum(np.asarray(result["CD"]), 1e-4),
+        np.asarray(result["CM"]),
+        stage,
+        [],
+        {},
+    )
+
+
+def _section_thin(spec: WingSpec, coords: np.ndarray, stall_deg: float) -> _Section:
+    start = time.perf_counter()
+    thin = theory.thin_airfoil(airfoils.camber_line(coords, 81))
+    thickness = float(np.ptp(coords[:, 1])) if len(coords) else 0.0
+    alpha = np.radians(np.arange(-stall_deg, stall_deg + 1e-9, SECTION_STEP_DEG))
+    cl = thin.cl_alpha_per_rad * (alpha - thin.alpha0_rad)
+    cd = np.full_like(alpha, theory.skin_friction_drag(spec.reynolds, thickness))
+    cm = np.full_like(alpha, thin.cm_quarter)
+    stage = Stage(
+        "section",
+        "thin-airfoil theory",
+        "",
+        time.perf_counter() - start,
+        True,
+        f"alpha0 {np.degrees(thin.alpha0_rad):.2f} deg, cm {thin.cm_quarter:.4f}, "
+        f"skin-friction cd {cd[0]:.4f}",
+    )
+    return _Section(alpha, cl, cd, cm, stage, [], {})
+
+
+def _section(
+    spec: WingSpec, coords: np.ndarray, stall_deg: float, options: BuildOptions
+) -> _Section:
+    """XFOIL, else NeuralFoil (if installed and allowed), else thin-airfoil theory."""
+    reasons = []
+    if options.xfoil:
+        try:
+            return _section_xfoil(spec, coords, stall_deg, options)
+        except xfoil_program.XfoilError as exc:
+            reasons.append(str(exc))
+    else:
+        reasons.append("XFOIL switched off")
+    if options.neuralfoil and _neuralfoil_version() is not None:
+        section = _section_neuralfoil(spec, coords, stall_deg)
+    else:
+        section = _section_thin(spec, coords, stall_deg)
+    section.warnings.append(
+        f"section stage: {'; '.join(reasons)}; used {section.stage.program} instead (approximate)"
+    )
+    return section
+
+
+@dataclass
+class _Wing:
+    slope_per_rad: float
+    e: float
+    stage: Stage
+    warnings: list[str]
+    files: dict[str, str]
+    cm0_avl: float | None = None
+
+
+def _wing_avl(
+    spec: WingSpec, camber: np.ndarray | None, stall_deg: float, options: BuildOptions
+) -> _Wing | str:
+    """AVL's lift slope and span efficiency, or the reason it could not run."""
+    if not options.avl:
+        return "AVL switched off"
+    try:
+        result = avl_program.run_avl(spec.chord_m, spec.span_m, stall_deg, camber)
+    except avl_program.AvlError as exc:
+        return str(exc)
+    detail = (
+        f"AR {result.aspect_ratio:.4g}, {avl_program.N_CHORD}x{2 * avl_program.N_SPAN} vortices, "
+        f"CL_alpha {result.CL_alpha_per_rad:.4f}/rad, e {result.e:.4f}, "
+        f"alpha0 {result.alpha0_deg:.2f} deg"
+    )
+    stage = Stage("finite wing", "AVL", result.version, result.elapsed_s, False, detail)
+    cm0 = float(np.interp(0.0, result.alpha_deg, result.CM))
+    return _Wing(
+        result.CL_alpha_per_rad,
+        result.e,
+        stage,
+        [],
+        {f"avl/{k}": v for k, v in result.files.items()},
+        cm0,
+    )
+
+
+def _wing_lifting_line(spec: WingSpec, section_slope_per_rad: float, reason: str) -> _Wing:
+    start = time.perf_counter()
+    line = theory.lifting_line(spec.aspect_ratio, section_slope_per_rad)
+    stage = Stage(
+        "finite wing",
+        "lifting line",
+        "",
+        time.perf_counter() - start,
+        True,
+        f"AR {spec.aspect_ratio:.4g}, CL_alpha {line.CL_alpha_per_rad:.4f}/rad, e {line.e:.4f}",
+    )
+    warning = f"finite-wing stage: {reason}; used lifting-line theory instead (approximate)"
+    return _Wing(line.CL_alpha_per_rad, line.e, stage, [warning], {})
+
+
+def section_slope(alpha_rad: np.ndarray, cl: np.ndarray) -> tuple[float, float]:
+    """Lift slope (per rad) and zero-lift angle (rad) of a polar: a line through the points
+    within 5° of the angle of least |c_l|."""
+    centre = alpha_rad[np.argmin(np.abs(cl))]
+    near = np.abs(alpha_rad - centre) <= np.radians(5.0) + 1e-9
+    if np.count_nonzero(near) < 2:
+        near = np.ones_like(alpha_rad, dtype=bool)
+    slope, intercept = np.polyfit(alpha_rad[near], cl[near], 1)
+    return float(slope), float(-intercept / slope)
+
+
+# ---------------------------------------------------------------------------------------------
+# Building
+
+
+def _grid() -> np.ndarray:
+    return np.linspace(-np.pi, np.pi, GRID_POINTS)
+
+
+def _stall_warning(section: _Section, stall_deg: float) -> str | None:
+    """Drake's check: α at the section's CL max + 1° below the stall angle."""
+    positive = section.alpha_rad >= 0
+    if not np.any(positive):
+        return None
+    i = int(np.argmax(section.cl[positive]))
+    alpha_max = float(np.degrees(section.alpha_rad[positive][i]))
+    if alpha_max + 1.0 < stall_deg:
+        return (
+            f"stall warning: {section.stage.program}'s section CL max "
+            f"{section.cl[positive][i]:.3f} is at {alpha_max:g}°, more than 1° below the "
+            f"stall angle {stall_deg:g}°; consider a smaller stall_angle"
+        )
+    return None
+
+
+def _build_airfoil(
+    spec: WingSpec,
+    profile: airfoils.Profile,
+    options: BuildOptions,
+    prov: Provenance,
+    files: dict[str, str],
+) -> tuple[np.ndarray, ...]:
+    coords = _coordinates(spec, profile)
+    stall_deg = spec.stall_angle_deg
+    if stall_deg > MAX_SECTION_STALL_DEG:
+        prov.warnings.append(
+            f"stall angle {stall_deg:g}° on an airfoil profile: the section and wing are analysed "
+            f"to {MAX_SECTION_STALL_DEG:g}° and the post-stall plate starts there"
+            + ("; stall ≥ 180° also switches the post-stall moment off" if stall_deg >= 180 else "")
+        )
+        stall_deg = MAX_SECTION_STALL_DEG
+    camber = airfoils.camber_line(profile.code if profile.kind == "naca" else coords, 81)
+    with ThreadPoolExecutor(max_workers=1) as pool:  # XFOIL runs while AVL does
+        section_job = pool.submit(_section, spec, coords, stall_deg, options)
+        wing = _wing_avl(spec, camber, stall_deg, options)
+        section = section_job.result()
+    slope_s, alpha0 = section_slope(section.alpha_rad, section.cl)
+    if isinstance(wing, str):
+        wing = _wing_lifting_line(spec, slope_s, wing)
+    prov.stages += [section.stage, wing.stage]
+    prov.warnings += section.warnings + wing.warnings
+    files.update(section.files)
+    files.update(wing.files)
+    attached = compose.attached_from_section(
+        section.alpha_rad,
+        section.cl,
+        section.cd,
+        section.cm,
+        slope_s,
+        wing.slope_per_rad,
+        wing.e,
+        spec.aspect_ratio,
+    )
+    cd0 = float(section.cd.min())
+    coeffs = compose.compose(
+        _grid(), attached, np.radians(stall_deg), cd0, moment=spec.stall_angle_deg < 180.0
+    )
+    warning = _stall_warning(section, stall_deg)
+    if warning:
+        prov.warnings.append(warning)
+    prov.figures.update(
+        {
+            "CL_alpha_section_per_rad": slope_s,
+            "alpha0_section_deg": float(np.degrees(alpha0)),
+            "CL_alpha_wing_avl_per_rad": wing.slope_per_rad,
+            "e": wing.e,
+            "section_cd_min": cd0,
+            "xfoil_unconverged": section.unconverged,
+            "Cm0_avl": wing.cm0_avl,
+            "stall_warning": warning,
+        }
+    )
+    return coeffs
+
+
+def _build_flat_plate(spec: WingSpec, prov: Provenance) -> tuple[np.ndarray, ...]:
+    stall_rad = np.radians(min(spec.stall_angle_deg, 180.0))
+    moment = spec.stall_angle_deg < 180.0
+    detail = "CL = sin 2a, CD = 2 sin^2 a; " + (
+        "CM = 0 inside the stall angle" if moment else "stall >= 180 deg: CM = 0 everywhere"
+    )
+    prov.stages.append(Stage("section", "flat plate (analytic)", "", 0.0, False, detail))
+    return compose.compose(_grid(), None, stall_rad, 0.0, moment=moment)
+
+
+def _build_tabulated(
+    spec: WingSpec, profile: airfoils.Profile, prov: Provenance
+) -> tuple[np.ndarray, ...]:
+    path = profile.path
+    try:
+        if path is None or not path.is_file():
+            raise tabulated.TableFileError(
+                f"{path}: coefficient file not found (resolved against "
+                f"the URDF's folder {spec.base_dir})"
+            )
+        if profile.kind == "mat":
+            table, _ = tabulated.read_mat_splines(path, spec.area_m2, spec.chord_m, RHO_KG_M3)
+        else:
+            table = tabulated.read_csv_table(path)
+    except tabulated.TableFileError as exc:
+        raise AeroInputError(f"wing '{spec.name}': {exc}") from exc
+    grid = _grid()
+    lo, hi = table.alpha_rad[0], table.alpha_rad[-1]
+    covered_deg = float(np.degrees(min(-lo, hi)))
+    prov.stages.append(
+        Stage(
+            "section",
+            f"{profile.kind} table",
+            "",
+            0.0,
+            False,
+            f"{path.name}: {len(table.alpha_rad)} angles, "
+            f"{np.degrees(lo):g} to {np.degrees(hi):g} deg",
+        )
+    )
+    if covered_deg >= 179.5:
+        coeffs = [np.interp(grid, table.alpha_rad, v) for v in (table.CL, table.CD, table.CM)]
+        return coeffs[0], np.maximum(coeffs[1], 0.0), coeffs[2]
+    stall_deg = min(spec.stall_angle_deg, covered_deg)
+    prov.warnings.append(
+        f"{path.name} covers {np.degrees(lo):g} to {np.degrees(hi):g}°: "
+        f"post-stall flat plate used beyond ±{stall_deg:g}°"
+    )
+    attached = compose.Attached(table.alpha_rad, table.CL, table.CD, table.CM)
+    return compose.compose(
+        grid,
+        attached,
+        np.radians(stall_deg),
+        float(table.CD.min()),
+        moment=spec.stall_angle_deg < 180.0,
+    )
+
+
+def _headline_figures(spec: WingSpec, table: CoefficientTable) -> dict[str, float]:
+    """Figures of the finished table: CL max and its angle (pre-stall side), wing slope, CD0."""
+    alpha, cl, cd, _ = table.nondimensional_grid()
+    window = np.abs(alpha) <= np.radians(min(spec.stall_angle_deg, 90.0) + 5.0)
+    i = int(np.argmax(np.where(window, cl, -np.inf)))
+    near = np.abs(alpha) <= np.radians(min(spec.stall_angle_deg, 20.0))
+    alpha0 = float(alpha[near][np.argmin(np.abs(cl[near]))])
+    h = np.radians(1.0)
+    slope = float((table.CL(alpha0 + h) - table.CL(alpha0 - h)) / (2 * h))
+    return {
+        "reynolds": spec.reynolds,
+        "mach": spec.mach,
+        "CL_max": float(cl[i]),
+        "alpha_CL_max_deg": float(np.degrees(alpha[i])),
+        "CL_alpha_wing_per_rad": slope,
+        "CD0": float(cd[window].min()),
+        "alpha0_wing_deg": float(np.degrees(alpha0)),
+    }
+
+
+def _keep_files(spec: WingSpec, options: BuildOptions, files: dict[str, str]) -> str | None:
+    """Write the last run's program inputs/outputs to ``<cache>/last_run/<wing>/``."""
+    if not files:
+        return None
+    safe = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in spec.name) or "wing"
+    folder = (options.cache_dir or default_cache_dir()) / "last_run" / safe
+    for name, text in files.items():
+        target = folder / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(text)
+    return str(folder)
+
+
+def _build_cold(spec: WingSpec, options: BuildOptions, key: str) -> CoefficientTable:
+    start = time.perf_counter()
+    profile = _profile(spec)
+    prov = Provenance(key=key)
+    files: dict[str, str] = {}
+    if profile.kind == "flat_plate":
+        cl, cd, cm = _build_flat_plate(spec, prov)
+    elif profile.kind in ("mat", "csv"):
+        cl, cd, cm = _build_tabulated(spec, profile, prov)
+    else:
+        cl, cd, cm = _build_airfoil(spec, profile, options, prov, files)
+    t_post = time.perf_counter()
+    cd = np.maximum(cd, 0.0)
+    for values in (cl, cd, cm):
+        values[-1] = values[0]  # the seam at ±180°: one value
+    prov.stages.append(
+        Stage(
+            "post stall",
+            "flat plate, moving centre of pressure",
+            "",
+            0.0,
+            False,
+            f"blend over {np.degrees(compose.BLEND_WIDTH_RAD):g} deg "
+            f"after the stall angle {spec.stall_angle_deg:g} deg",
+        )
+    )
+    table = CoefficientTable(cl, cd, cm, spec.area_m2, spec.chord_m, prov, name=spec.name)
+    prov.figures.update(_headline_figures(spec, table))
+    prov.approximate = any(s.approximate for s in prov.stages)
+    prov.files = _keep_files(spec, options, files) if options.use_cache else None
+    prov.stages[-1].elapsed_s = time.perf_counter() - t_post
+    prov.total_s = time.perf_counter() - start
+    return table
+
+
+def build_table(
+    spec: WingSpec,
+    cache_dir: str | Path | None = None,
+    xfoil: bool = True,
+    avl: bool = True,
+    **option_overrides: Any,
+) -> CoefficientTable:
+    """The wing's 360° table, from the cache when its inputs are unchanged.
+
+    Never raises for a buildable wing: a failing XFOIL or AVL is replaced by its fallback with a
+    warning. Raises :class:`AeroInputError` for inputs no table can come from (bad profile
+    string, unreadable file). ``option_overrides`` are further :class:`BuildOptions` fields
+    (``neuralfoil``, ``xfoil_timeout_s``, ``xfoil_executable``, ``use_cache``).
+    """
+    options = BuildOptions(
+        xfoil=xfoil,
+        avl=avl,
+        cache_dir=Path(cache_dir) if cache_dir is not None else None,
+        **option_overrides,
+    )
+    return _build(spec, options)
+
+
+def _build(spec: WingSpec, options: BuildOptions) -> CoefficientTable:
+    start = time.perf_counter()
+    key = cache_key(spec, options)
+    path = _cache_path(options, key)
+    if options.use_cache and path.is_file():
+        try:
+            table = CoefficientTable.load(path, name=spec.name)
+        except (OSError, ValueError, KeyError):
+            table = None  # a damaged cache file is rebuilt
+        if table is not None:
+            table.provenance.cache = "hit"
+            table.provenance.figures["load_s"] = time.perf_counter() - start
+            return table
+    table = _build_cold(spec, options, key)
+    if options.use_cache:
+        table.provenance.cache = "miss"
+        _store(table, path)
+    return table
+
+
+def build_tables(
+    specs: list[WingSpec],
+    cache_dir: str | Path | None = None,
+    xfoil: bool = True,
+    avl: bool = True,
+    max_workers: int | None = None,
+    **option_overrides: Any,
+) -> dict[str, CoefficientTable]:
+    """Tables of several wings (a model's), built in parallel threads; wings with the same
+    inputs are built once. Keys are the wings' names, in the order given.
+
+    Raises :class:`AeroInputError` listing every wing that could not be built, after building
+    the others (they are in the error's ``tables``).
+    """
+    options = BuildOptions(
+        xfoil=xfoil,
+        avl=avl,
+        cache_dir=Path(cache_dir) if cache_dir is not None else None,
+        **option_overrides,
+    )
+    unique: dict[str, WingSpec] = {}
+    keys: dict[str, str] = {}
+    errors: dict[str, str] = {}
+    for spec in specs:
+        try:
+            keys[spec.name] = cache_key(spec, options)
+        except AeroInputError as exc:
+            errors[spec.name] = str(exc)
+            continue
+        unique.setdefault(keys[spec.name], spec)
+    workers = max_workers or min(len(unique), os.cpu_count() or 2, 4) or 1
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = {key: pool.submit(_build, spec, options) for key, spec in unique.items()}
+    built: dict[str, CoefficientTable] = {}
+    for key, future in futures.items():
+        try:
+            built[key] = future.result()
+        except AeroInputError as exc:
+            errors[unique[key].name] = str(exc)
+    tables = {}
+    for spec in specs:
+        key = keys.get(spec.name)
+        if key in built:
+            tables[spec.name] = _renamed(built[key], spec.name)
+        elif spec.name not in errors:
+            errors[spec.name] = errors.get(unique[key].name, "not built")
+    if errors:
+        raise AeroInputError("; ".join(errors.values()), tables)
+    return tables
+
+
+def _renamed(table: CoefficientTable, name: str) -> CoefficientTable:
+    if table.name == name:
+        return table
+    _, cl, cd, cm = table.nondimensional_grid()
+    return CoefficientTable(
+        cl,
+        cd,
+        cm,
+        table.area_m2,
+        table.chord_m,
+        table.provenance,
+        name=name,
+        rho_kg_m3=table.rho_kg_m3,
+    )

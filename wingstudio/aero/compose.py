@@ -1,0 +1,180 @@
+"""Compose a wing's 360° coefficients from its pre-stall curve and the post-stall flat plate.
+
+Conventions: α in radians over [−π, π]; C_L, C_D, C_M non-dimensional on S = c·b (C_M also on c),
+C_M about the quarter chord, positive nose up.
+
+The model (docs/aero.md):
+
+- **Attached flow** (inside the stall angle α_s): a section polar (α_e, c_l, c_d, c_m) and the
+  finite-wing figures (AVL's lift slope a_w, span efficiency e). The wing at geometric α runs its
+  sections at the effective angle α_e = α − k·C_L with k = 1/a_w − 1/a_s (a_s the section's lift
+  slope), so the wing's slope is a_w exactly and the section's bend towards stall is kept:
+  C_L(α) = c_l(α_e), C_D = c_d(α_e) + C_L²/(π e AR), C_M = c_m(α_e).
+- **Post stall**: the flat plate, C_L = sin 2α, C_D = c_d0 + (2 − c_d0) sin²α, and
+  C_M = −C_N (x_cp/c − 0.25) with C_N = C_L cos α + C_D sin α and the centre of pressure
+  x_cp/c moving smoothly (monotone cubic) from 0.25 at α_s through 0.5 at 90° to 0.75 at 180°.
+- **Blend**: weight w = smoothstep((|α| − α_s)/Δ) (C¹), C = (1 − w)·attached + w·post stall.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+__all__ = [
+    "BLEND_WIDTH_RAD",
+    "CD90",
+    "Attached",
+    "attached_from_section",
+    "blend_weight",
+    "compose",
+    "flat_plate",
+    "post_stall",
+    "x_cp",
+]
+
+CD90 = 2.0
+"""Broadside drag coefficient of the post-stall flat plate (2 sin²α at 90°; published 1.8–2.1)."""
+EXTRAPOLATION_RAD = np.radians(1.0)
+"""Decay length τ of an attached curve's end slope beyond its data."""
+MIN_MAPPING_SLOPE = 0.5
+"""Lower bound of dα/dα_e: the section's drop after CL max is limited to keep C_L(α) single-valued."""
+BLEND_WIDTH_RAD = np.radians(4.0)
+"""Width Δ of the blend from attached flow (at α_s) to the post-stall plate (at α_s + Δ)."""
+
+
+@dataclass(frozen=True)
+class Attached:
+    """Pre-stall wing coefficients at increasing ``alpha_rad``; extended linearly beyond."""
+
+    alpha_rad: np.ndarray
+    CL: np.ndarray
+    CD: np.ndarray
+    CM: np.ndarray
+
+    def at(self, alpha_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Coefficients at ``alpha_rad``: monotone-cubic inside the data; outside, the end slope
+        s decays over :data:`EXTRAPOLATION_RAD` (C + s·τ·(1 − e^(−Δα/τ))), so the curve is C¹
+        at the ends and moves at most s·τ further. C_D never below its smallest value."""
+        lo, hi = self.alpha_rad[0], self.alpha_rad[-1]
+        inside = np.clip(alpha_rad, lo, hi)
+        beyond_lo = np.maximum(lo - alpha_rad, 0.0)
+        beyond_hi = np.maximum(alpha_rad - hi, 0.0)
+        tau = EXTRAPOLATION_RAD
+        out = []
+        for values in (self.CL, self.CD, self.CM):
+            interp = PchipInterpolator(self.alpha_rad, values)
+            value = interp(inside)
+            value = value - interp(lo, 1) * tau * (1.0 - np.exp(-beyond_lo / tau))
+            value = value + interp(hi, 1) * tau * (1.0 - np.exp(-beyond_hi / tau))
+            out.append(value)
+        out[1] = np.maximum(out[1], self.CD.min())
+        return out[0], out[1], out[2]
+
+
+def flat_plate(alpha_rad: np.ndarray, cd0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Flat-plate C_L = (CD90/2)·sin 2α and C_D = c_d0 + (CD90 − c_d0)·sin²α."""
+    cl = 0.5 * CD90 * np.sin(2.0 * alpha_rad)
+    cd = cd0 + (CD90 - cd0) * np.sin(alpha_rad) ** 2
+    return cl, cd
+
+
+def x_cp(alpha_abs_rad: np.ndarray, stall_rad: float) -> np.ndarray:
+    """Centre of pressure x_cp/c after stall: 0.25 at α_s, 0.5 at 90°, 0.75 at 180° (monotone
+    cubic through those points, so C¹), 0.25 below α_s."""
+    if stall_rad < np.pi / 2 - 1e-6:
+        knots_x, knots_y = [stall_rad, np.pi / 2, np.pi], [0.25, 0.5, 0.75]
+    else:
+        knots_x, knots_y = [stall_rad, np.pi], [0.25, 0.75]
+    curve = PchipInterpolator(knots_x, knots_y)
+    return np.where(
+        alpha_abs_rad <= stall_rad, 0.25, curve(np.clip(alpha_abs_rad, stall_rad, np.pi))
+    )
+
+
+def post_stall(
+    alpha_rad: np.ndarray, stall_rad: float, cd0: float = 0.0, moment: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Post-stall flat plate C_L, C_D, C_M (C_M = 0 when ``moment`` is False)."""
+    cl, cd = flat_plate(alpha_rad, cd0)
+    if not moment:
+        return cl, cd, np.zeros_like(cl)
+    cn = cl * np.cos(alpha_rad) + cd * np.sin(alpha_rad)
+    cm = -cn * (x_cp(np.abs(alpha_rad), stall_rad) - 0.25)
+    return cl, cd, cm
+
+
+def blend_weight(
+    alpha_rad: np.ndarray, stall_rad: float, width_rad: float = BLEND_WIDTH_RAD
+) -> np.ndarray:
+    """0 inside ±α_s, 1 beyond ±(α_s + Δ), smoothstep 3t² − 2t³ between (C¹)."""
+    t = np.clip((np.abs(alpha_rad) - stall_rad) / width_rad, 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def compose(
+    alpha_rad: np.ndarray,
+    attached: Attached | None,
+    stall_rad: float,
+    cd0: float = 0.0,
+    moment: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The 360° C_L, C_D, C_M on ``alpha_rad``.
+
+    ``attached`` None means the flat plate in attached flow too (C_M = 0 inside ±α_s), Drake's
+    flat-plate profile. ``moment`` False zeroes the post-stall moment (Drake's stall ≥ 180° trick).
+    """
+    width = min(BLEND_WIDTH_RAD, max(np.pi - stall_rad, 1e-6))
+    w = blend_weight(alpha_rad, stall_rad, width)
+    post = post_stall(alpha_rad, stall_rad, cd0, moment)
+    if attached is None:
+        cl, cd = flat_plate(alpha_rad, cd0)
+        pre = (cl, cd, np.zeros_like(cl))
+    else:
+        near = w < 1.0
+        pre = tuple(np.zeros_like(alpha_rad) for _ in range(3))
+        for arr, value in zip(pre, attached.at(alpha_rad[near]), strict=True):
+            arr[near] = value
+    return tuple((1.0 - w) * a + w * p for a, p in zip(pre, post, strict=True))
+
+
+def attached_from_section(
+    alpha_e_rad: np.ndarray,
+    cl: np.ndarray,
+    cd: np.ndarray,
+    cm: np.ndarray,
+    section_slope_per_rad: float,
+    wing_slope_per_rad: float,
+    e: float,
+    aspect_ratio: float,
+) -> Attached:
+    """The wing's attached-flow curve from a section polar and the finite-wing figures.
+
+    α = α_e + k·c_l(α_e) with k = 1/a_w − 1/a_s (≥ 0), sampled finely in α_e. Where the section's
+    lift falls after its maximum faster than dc_l/dα_e = −(1 − MIN_MAPPING_SLOPE)/k, the fall is
+    limited (the induced-angle feedback would otherwise fold the curve back on itself); C_D adds
+    the induced drag C_L²/(π e AR).
+    """
+    k = max(1.0 / wing_slope_per_rad - 1.0 / section_slope_per_rad, 0.0)
+    fine = np.linspace(alpha_e_rad[0], alpha_e_rad[-1], 20 * len(alpha_e_rad))
+    cl_f, cd_f, cm_f = (PchipInterpolator(alpha_e_rad, v)(fine) for v in (cl, cd, cm))
+    if k > 0.0:
+        cl_f = _limit_fall(fine, cl_f, -(1.0 - MIN_MAPPING_SLOPE) / k)
+    alpha = fine + k * cl_f
+    cd_wing = cd_f + cl_f**2 / (np.pi * e * aspect_ratio)
+    return Attached(alpha, cl_f, cd_wing, cm_f)
+
+
+def _limit_fall(x: np.ndarray, y: np.ndarray, min_slope: float) -> np.ndarray:
+    """``y`` with every segment's slope raised to at least ``min_slope``, rebuilt outward from
+    the point of least |y| (the zero-lift angle) so the attached part is unchanged."""
+    slopes = np.maximum(np.diff(y) / np.diff(x), min_slope)
+    centre = int(np.argmin(np.abs(y)))
+    steps = slopes * np.diff(x)
+    out = np.empty_like(y)
+    out[centre] = y[centre]
+    out[centre + 1 :] = y[centre] + np.cumsum(steps[centre:])
+    out[:centre] = y[centre] - np.cumsum(steps[:centre][::-1])[::-1]
+    return out
