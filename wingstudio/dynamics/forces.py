@@ -78,11 +78,37 @@ class UniformTable:
         alpha = np.linspace(-math.pi, math.pi, n + 1)
         cL, cD, cM = (np.broadcast_to(np.asarray(c, dtype=float), alpha.shape) for c in
                       dimensional(alpha))
+        return UniformTable._checked(alpha, cL, cD, cM)
+
+    @staticmethod
+    def from_table(table: object, step_rad: float = DEFAULT_TABLE_STEP_RAD) -> UniformTable:
+        """From a ``CoefficientTable`` (its raw uniform grid, node for node, when it has
+        ``grid() -> (alpha_rad, cL, cD, cM)`` from −π to π), an object with ``.dimensional``, or
+        a plain coefficient function."""
+        if isinstance(table, UniformTable):
+            return table
+        grid = getattr(table, "grid", None)
+        if grid is not None:
+            alpha, cL, cD, cM = (np.asarray(c, dtype=float) for c in grid())
+            steps = np.diff(alpha)
+            if (abs(alpha[0] + math.pi) < 1e-12 and abs(alpha[-1] - math.pi) < 1e-9
+                    and np.ptp(steps) < 1e-9 * steps[0]):
+                return UniformTable._checked(alpha, cL, cD, cM)
+        function = getattr(table, "dimensional", table)
+        if not callable(function):
+            raise ValueError(f"a {type(table).__name__} is not a coefficient table: give a "
+                             "CoefficientTable or a function alpha_rad -> (cL, cD, cM)")
+        return UniformTable.from_function(function, step_rad)
+
+    @staticmethod
+    def _checked(alpha: np.ndarray, cL: np.ndarray, cD: np.ndarray,
+                 cM: np.ndarray) -> UniformTable:
         for label, c in (("cL", cL), ("cD", cD), ("cM", cM)):
             if not np.all(np.isfinite(c)):
                 bad = float(np.degrees(alpha[~np.isfinite(c)][0]))
                 raise ValueError(f"coefficient table {label} is not finite at α = {bad:.1f}°; "
                                  "rebuild the wing's table")
+        n = len(alpha) - 1
         return UniformTable(
             alpha0_rad=-math.pi,
             inv_step_per_rad=n / (2 * math.pi),

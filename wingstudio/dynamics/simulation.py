@@ -37,7 +37,7 @@ import numpy as np
 from wingstudio.model.sim import SimModel, SimWing
 from wingstudio.model.views import Origin, Propellor, matrix_rpy
 
-from .forces import CoefficientFunction, UniformTable, control_surface_pose
+from .forces import UniformTable, control_surface_pose
 from .world import BuiltWorld, build_world
 
 if TYPE_CHECKING:
@@ -139,14 +139,9 @@ class _Surface:
 
 
 def _default_table(sim_wing: SimWing, base_dir: Path, control_surface: bool,
-                   options: Mapping[str, Any]) -> CoefficientFunction:
-    try:
-        from wingstudio.aero import WingSpec, build_table
-    except ImportError as exc:  # the aero layer is part of the package; this is a broken install
-        raise SimulationError(
-            f"wing '{sim_wing.element.name}': no coefficient table given and wingstudio.aero "
-            f"cannot build one ({exc}); pass tables={{name: table}} to Simulation"
-        ) from exc
+                   options: Mapping[str, Any]) -> object:
+    from wingstudio.aero import AeroInputError, WingSpec, build_table
+
     wing = sim_wing.element
     if control_surface:
         spec = WingSpec("flat plate", wing.control_surface_chord_m, wing.span_m,
@@ -154,7 +149,10 @@ def _default_table(sim_wing: SimWing, base_dir: Path, control_surface: bool,
                         name=f"{wing.name}_control_surface")
     else:
         spec = WingSpec.from_wing(wing, base_dir)
-    return build_table(spec, **options).dimensional
+    try:
+        return build_table(spec, **options)
+    except AeroInputError as exc:
+        raise SimulationError(f"wing '{wing.name}': no coefficient table: {exc}") from exc
 
 
 def _as_sim_model(model: Any) -> SimModel:
@@ -187,8 +185,9 @@ class Simulation:
         model: a ``Document`` (its ``simulation_view()`` is taken) or a ``SimModel``.
         planar: fly in the world's x-z plane (pitch only) on a planar root joint.
         dt_s: time step (s), 1 ms by default.
-        tables: dimensional coefficient functions ``alpha_rad -> (cL, cD, cM)`` by wing name (for
-            example ``build_table(spec).dimensional``); a control surface's panel is looked up as
+        tables: coefficient tables by wing name: ``CoefficientTable`` objects (their uniform grid
+            is used node for node) or dimensional functions ``alpha_rad -> (cL, cD, cM)``; a
+            control surface's panel (a flat plate of the surface's chord) is looked up as
             ``"NAME:control_surface"``. Wings not given are built with ``wingstudio.aero``'s
             ``build_table(spec, **table_options)`` (for example ``{"xfoil": False}``).
         servo: how actuated joints follow their inputs (see :class:`ServoConfig`).
@@ -206,7 +205,7 @@ class Simulation:
         planar: bool = False,
         dt_s: float = 1e-3,
         *,
-        tables: Mapping[str, CoefficientFunction] | None = None,
+        tables: Mapping[str, object] | None = None,
         table_options: Mapping[str, Any] | None = None,
         servo: ServoConfig | None = None,
         wind_W_mps: Sequence[float] = (0.0, 0.0, 0.0),
@@ -236,6 +235,9 @@ class Simulation:
         self.velocity_names = [f"d/dt {n}" for n in self.position_names]
         self._u = np.zeros(len(self.model.inputs))
         self._table_options = dict(table_options or {})
+        self.tables: dict[str, UniformTable] = {}
+        """The coefficient tables in use by wing name (``"NAME:control_surface"`` for a panel):
+        vectorised ``alpha_rad -> (cL, cD, cM)``, reusable as ``tables=`` of another simulation."""
         self._aero = aero
         self._build_surfaces(tables or {}, aero)
         self._build_thrusters()
@@ -254,17 +256,18 @@ class Simulation:
                                   "a body of the simulation view")
         return self.body_names.index(name)
 
-    def _table(self, tables: Mapping[str, CoefficientFunction], key: str,
-               make: Callable[[], CoefficientFunction]) -> UniformTable:
+    def _table(self, tables: Mapping[str, object], key: str,
+               make: Callable[[], object]) -> UniformTable:
         if not self._aero:
             return _NO_AERO
-        fn = tables[key] if key in tables else make()
+        table = tables[key] if key in tables else make()
         try:
-            return UniformTable.from_function(fn)
+            self.tables[key] = UniformTable.from_table(table)
+            return self.tables[key]
         except ValueError as exc:
             raise SimulationError(f"wing '{key}': {exc}") from exc
 
-    def _build_surfaces(self, tables: Mapping[str, CoefficientFunction], aero: bool) -> None:
+    def _build_surfaces(self, tables: Mapping[str, object], aero: bool) -> None:
         self._wing_surfaces: list[_Surface] = []   # one per wing, in model order
         self._panels: dict[int, tuple[_Surface, float, float, int]] = {}  # input → panel
         base_dir = Path(self.model.base_dir)
