@@ -560,9 +560,10 @@ def _build_tabulated(
 
 
 def _headline_figures(spec: WingSpec, table: CoefficientTable) -> dict[str, float]:
-    """Figures of the finished table: CL max and its angle (pre-stall side), wing slope, CD0."""
+    """Figures of the finished table: CL max and its angle inside ±α_s (±90° when α_s > 90°),
+    the wing's lift slope at its zero-lift angle, CD0 (least CD inside ±α_s)."""
     alpha, cl, cd, _ = table.nondimensional_grid()
-    window = np.abs(alpha) <= np.radians(min(spec.stall_angle_deg, 90.0) + 5.0)
+    window = np.abs(alpha) <= np.radians(min(spec.stall_angle_deg, 90.0)) + 1e-9
     i = int(np.argmax(np.where(window, cl, -np.inf)))
     near = np.abs(alpha) <= np.radians(min(spec.stall_angle_deg, 20.0))
     alpha0 = float(alpha[near][np.argmin(np.abs(cl[near]))])
