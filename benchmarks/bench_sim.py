@@ -1,0 +1,128 @@
+"""Real-time factor of the flight simulator at 1 kHz, its aerodynamic overhead, and a robustness
+sweep over random initial states.
+
+Run::
+
+    .venv/bin/python benchmarks/bench_sim.py                 # 10,000 random states on Plane.URDF
+    .venv/bin/python benchmarks/bench_sim.py --random-states 1000 --seconds 3
+
+For each model: the real-time factor (simulated time / wall time) of ``Simulation.step`` with every
+force element; the same skeleton stepped by bare DART (``World.step`` with no forces); the
+overhead ratio (step with forces) / (bare DART step); and where the time of a step goes. The best
+of ``--repeat`` runs is reported (other processes share the machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from wingstudio.dynamics import Simulation  # noqa: E402
+from wingstudio.dynamics.sampling import random_condition  # noqa: E402
+from wingstudio.model import Document  # noqa: E402
+
+MODELS = {
+    "sample plane": (ROOT / "sample_models" / "plane" / "plane.urdf", {}),
+    "Plane.URDF": (ROOT / "tests" / "data" / "drake" / "Wingeron" / "Plane.URDF",
+                   {"ElevatorJoint": 0.3, "Propellers": 300.0}),
+}
+
+
+def best_per_step(fn, steps: int, repeat: int) -> float:
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn(steps)
+        best = min(best, (time.perf_counter() - t0) / steps)
+    return best
+
+
+def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: int) -> None:
+    sim = Simulation(Document.load(path))
+    start = sim.initial_state(speed_mps=10.0)
+    u = {name: value for name, value in inputs.items() if name in sim.input_names}
+    steps = int(round(seconds / sim.dt_s))
+
+    def with_forces(n: int) -> None:
+        sim.reset(start)
+        sim.run(n * sim.dt_s, u)
+
+    world = sim.built.world
+
+    def bare(n: int) -> None:
+        sim.reset(start)
+        sim.built.skeleton.clearExternalForces()
+        for _ in range(n):
+            world.step(False)
+
+    def loads_only(n: int) -> None:
+        for _ in range(n):
+            sim._loads_valid = False
+            sim._compute_loads()
+
+    t_full = best_per_step(with_forces, steps, repeat)
+    t_bare = best_per_step(bare, steps, repeat)
+    sim.reset(start)
+    sim.step(u)
+    t_loads = best_per_step(loads_only, steps, repeat)
+    n_bodies = len(sim._aero_bodies)
+    print(f"{label} ({path.name}): {len(sim.body_names)} bodies, {len(sim.wing_names)} wings, "
+          f"{len(sim.model.thrusters)} thrusters, dt = {sim.dt_s * 1e3:g} ms")
+    print(f"  step with forces   {t_full * 1e6:7.1f} µs   real-time factor {sim.dt_s / t_full:6.1f}×")
+    print(f"  bare DART step     {t_bare * 1e6:7.1f} µs   real-time factor {sim.dt_s / t_bare:6.1f}×")
+    print(f"  overhead ratio     {t_full / t_bare:7.2f}    (step with forces) / (bare DART step)")
+    print(f"  of which: aerodynamic loads {t_loads * 1e6:.1f} µs ({n_bodies} velocity queries), "
+          f"force application + servo + checks {(t_full - t_bare - t_loads) * 1e6:.1f} µs")
+
+
+def bench_random(path: Path, count: int, seconds: float) -> int:
+    """``count`` random starts (alternating 3-D and planar), ``seconds`` each; failures counted."""
+    base = Simulation(Document.load(path))
+    sims = {False: base, True: Simulation(base.model, planar=True, tables=base.tables)}
+    rng = np.random.default_rng(2024)
+    failures = 0
+    t0 = time.perf_counter()
+    for i in range(count):
+        sim = sims[i % 2 == 1]
+        state, u = random_condition(sim, rng)
+        sim.reset(state)
+        try:
+            sim.run(seconds, u)
+            if not np.all(np.isfinite(sim.state.vector())):
+                raise FloatingPointError("non-finite state")
+        except Exception as exc:  # count and show every kind of failure
+            failures += 1
+            print(f"  start {i}: {type(exc).__name__}: {exc}")
+        if (i + 1) % 1000 == 0:
+            print(f"  {i + 1}/{count} runs, {failures} failures, "
+                  f"{time.perf_counter() - t0:.0f} s", flush=True)
+    print(f"random initial states on {path.name}: {count} runs of {seconds:g} s "
+          f"(speed 0–30 m/s, any attitude, any input, half planar): {failures} failures, "
+          f"{time.perf_counter() - t0:.0f} s wall")
+    return failures
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seconds", type=float, default=5.0, help="simulated time per timing run")
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--random-states", type=int, default=10_000)
+    args = parser.parse_args()
+    for label, (path, inputs) in MODELS.items():
+        bench_model(label, path, inputs, args.seconds, args.repeat)
+    failures = 0
+    if args.random_states:
+        failures = bench_random(MODELS["Plane.URDF"][0], args.random_states, 0.5)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
