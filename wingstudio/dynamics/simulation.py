@@ -4,7 +4,7 @@ Example::
 
     from wingstudio.dynamics import Simulation
 
-    sim = Simulation(doc, planar=False, dt_s=1e-3)          # a Document or a SimModel
+    sim = Simulation(doc, planar=False, dt=1e-3)            # a Document or a SimModel
     sim.reset(sim.initial_state(speed_mps=7.0))
     rec = sim.run(2.0, {"ElevatorHinge": 0.05})             # constant input, or a callable
     rec.to_csv("traj.csv")
@@ -20,7 +20,7 @@ Conventions
   velocity query per loaded body; ``alpha_rad`` and friends describe the current state.
 - Joint servos are DART's joint springs with the rest position at the commanded angle: DART
   integrates joint springs and dampers implicitly, so a stiff servo stays stable at 1 ms even on
-  Drake's 1e-5 kg glider elevator (an explicit PD with the same gain diverges).
+  Drake's 1e-5 kg glider elevator (an explicit PD with the same gains would need dt < 0.1 ms).
 """
 
 from __future__ import annotations
@@ -184,7 +184,7 @@ class Simulation:
     Args:
         model: a ``Document`` (its ``simulation_view()`` is taken) or a ``SimModel``.
         planar: fly in the world's x-z plane (pitch only) on a planar root joint.
-        dt_s: time step (s), 1 ms by default.
+        dt: time step (s), 1 ms by default; kept as ``dt_s``.
         tables: coefficient tables by wing name: ``CoefficientTable`` objects (their uniform grid
             is used node for node) or dimensional functions ``alpha_rad -> (cL, cD, cM)``; a
             control surface's panel (a flat plate of the surface's chord) is looked up as
@@ -203,7 +203,7 @@ class Simulation:
         self,
         model: Any,
         planar: bool = False,
-        dt_s: float = 1e-3,
+        dt: float = 1e-3,
         *,
         tables: Mapping[str, object] | None = None,
         table_options: Mapping[str, Any] | None = None,
@@ -218,10 +218,10 @@ class Simulation:
         self.servo = servo or ServoConfig()
         if self.servo.mode not in ("servo", "torque"):
             raise SimulationError(f"servo mode must be 'servo' or 'torque', not {self.servo.mode!r}")
-        self.built: BuiltWorld = build_world(self.model, planar=planar, dt_s=dt_s,
+        self.built: BuiltWorld = build_world(self.model, planar=planar, dt_s=dt,
                                              ground_z_m=ground_z_m)
         self.planar = planar
-        self.dt_s = dt_s
+        self.dt_s = dt
         self.max_speed_mps = max_speed_mps
         self.wind_W_mps = np.asarray(wind_W_mps, dtype=float)
         self._has_wind = bool(np.any(self.wind_W_mps != 0))

@@ -1,0 +1,73 @@
+"""``wingstudio simulate`` through its argparse hooks, on Drake's glider."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+
+import pytest
+from conftest import GLIDER_URDF, PLANE_URDF
+
+from wingstudio.dynamics.cli import add_simulate_arguments, parse_inputs, simulate_main
+
+
+def parse(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="wingstudio simulate")
+    add_simulate_arguments(parser)
+    return parser.parse_args(argv)
+
+
+def test_options_as_the_issue_writes_them(tmp_path) -> None:
+    args = parse([str(GLIDER_URDF), "--duration", "3", "--speed", "7", "--pitch-deg", "0",
+                  "--input", "elevator=-0.2", "--out", str(tmp_path / "traj.csv"), "--planar"])
+    assert (args.model, args.duration, args.speed, args.pitch_deg) == (str(GLIDER_URDF), 3.0, 7.0,
+                                                                       0.0)
+    assert args.input == ["elevator=-0.2"] and args.planar and args.out.name == "traj.csv"
+    defaults = parse([str(GLIDER_URDF)])
+    assert defaults.input == [] and not defaults.planar and defaults.out is None
+
+
+def test_simulate_writes_the_csv_and_prints_the_summary(tmp_path, capsys) -> None:
+    out = tmp_path / "traj.csv"
+    status = simulate_main(parse([str(GLIDER_URDF), "--duration", "1", "--speed", "7",
+                                  "--input", "ElevatorHinge=0.15", "--out", str(out)]))
+    assert status == 0
+    printed = capsys.readouterr().out
+    for word in ("distance", "height lost", "glide ratio", "final speed", "ElevatorHinge=0.15"):
+        assert word in printed
+    rows = list(csv.reader(out.open()))
+    assert rows[0] == ["t", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg", "vx", "vy", "vz",
+                       "alpha_deg:Wing_force", "airspeed:Wing_force", "alpha_deg:Elevator_force",
+                       "airspeed:Elevator_force"]
+    assert len(rows) == 1 + 1001                       # the start and every step
+    first = [float(v) for v in rows[1]]
+    assert first[:4] == [0.0, 0.0, 0.0, 0.0] and first[7] == pytest.approx(7.0)
+
+
+def test_planar_npz_output(tmp_path, capsys) -> None:
+    out = tmp_path / "traj.npz"
+    assert simulate_main(parse([str(PLANE_URDF), "--duration", "0.2", "--planar",
+                                "--input", "Propellers=300", "--out", str(out)])) == 0
+    import numpy as np
+
+    data = np.load(out)
+    assert data["q"].shape == (201, 7) and "force_W:Propellers" in data.files
+    assert "glide ratio" in capsys.readouterr().out
+
+
+def test_unknown_input_is_an_error_listing_the_inputs(capsys) -> None:
+    assert simulate_main(parse([str(GLIDER_URDF), "--input", "elevator=-0.2"])) == 2
+    assert "ElevatorHinge" in capsys.readouterr().err
+
+
+def test_bad_input_syntax_is_explained() -> None:
+    with pytest.raises(ValueError, match="NAME=VALUE"):
+        parse_inputs(["elevator"])
+    with pytest.raises(ValueError, match="not a number"):
+        parse_inputs(["elevator=up"])
+    assert parse_inputs(["a=1", " b = -0.5"]) == {"a": 1.0, "b": -0.5}
+
+
+def test_missing_file_is_an_error(tmp_path, capsys) -> None:
+    assert simulate_main(parse([str(tmp_path / "nope.urdf")])) == 2
+    assert "error" in capsys.readouterr().err
