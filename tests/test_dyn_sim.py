@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 from test_dyn_support import block, flat_plate, glider, glider_tables, winged_block
 
-from wingstudio.dynamics import DivergenceError, Recorder, ServoConfig, Simulation, SimulationError
+from wingstudio.dynamics import (
+    DivergenceError,
+    Recorder,
+    ServoConfig,
+    Simulation,
+    SimulationError,
+    State,
+)
 from wingstudio.dynamics.forces import wing_load
 from wingstudio.dynamics.world import GRAVITY_MPS2
 
@@ -275,3 +282,37 @@ def test_recorder_writes_the_documented_columns(tmp_path) -> None:
     npz = np.load(rec.to_npz(tmp_path / "traj.npz"))
     assert npz["q"].shape == (101, 7) and npz["force_W:Wing_force"].shape == (101, 3)
     np.testing.assert_allclose(npz["z"], data[:, 3])
+
+
+def test_state_vector_round_trips() -> None:
+    sim = Simulation(glider(), tables=glider_tables())
+    state = sim.initial_state(speed_mps=5.0, rpy_rad=(0.1, 0.2, 0.3))
+    again = State.from_vector(state.vector(), t_s=1.5)
+    np.testing.assert_array_equal(again.q, state.q)
+    np.testing.assert_array_equal(again.v, state.v)
+    assert again.t_s == 1.5
+
+
+def test_callable_controller_is_called_before_every_step() -> None:
+    sim = Simulation(glider(), tables=glider_tables())
+    sim.reset(sim.initial_state(speed_mps=7.0))
+    times = []
+
+    def controller(s: Simulation) -> dict:
+        times.append(s.time_s)
+        return {"ElevatorHinge": 0.1 if s.time_s < 0.05 else -0.1}
+
+    sim.run(0.1, controller)
+    assert len(times) == 100 and times[0] == 0.0
+    assert sim.input[0] == -0.1
+
+
+def test_servo_pull_is_capped_at_the_joint_effort() -> None:
+    strong, weak = glider(), glider()
+    weak.joints[0].effort = 1e-6                       # N·m: far too weak to move quickly
+    for model, expected_fast in ((strong, True), (weak, False)):
+        sim = Simulation(model, tables=glider_tables())
+        sim.reset(sim.initial_state())
+        sim.run(0.005, {"ElevatorHinge": 0.4})
+        angle = sim.built.joints["ElevatorHinge"].getPosition(0)
+        assert (angle > 0.3) is expected_fast

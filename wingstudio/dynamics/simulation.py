@@ -117,6 +117,13 @@ class State:
         """``[q, v]`` as one vector (what a trim or linearisation routine works on)."""
         return np.concatenate([self.q, self.v])
 
+    @staticmethod
+    def from_vector(x: np.ndarray, t_s: float = 0.0) -> State:
+        """The inverse of :meth:`vector`."""
+        x = np.asarray(x, dtype=float)
+        n = x.size // 2
+        return State(t_s, x[:n].copy(), x[n:].copy())
+
 
 @dataclass(frozen=True)
 class ElementLoad:
