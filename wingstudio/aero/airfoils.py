@@ -230,19 +230,15 @@ def _monotone(surface: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def normalise(xy: np.ndarray) -> np.ndarray:
-    """Coordinates scaled and shifted to a unit chord from the leading edge (min x) to x=1."""
-    i_le = int(np.argmin(xy[:, 0]))
-    le = xy[i_le]
-    te = 0.5 * (xy[0] + xy[-1])
-    chord = float(np.hypot(*(te - le)))
-    if chord <= 0.0:
-        raise AirfoilError(
-            "airfoil coordinates have zero chord (leading and trailing edge coincide)"
-        )
-    angle = np.arctan2(te[1] - le[1], te[0] - le[0])
-    c, s = np.cos(-angle), np.sin(-angle)
-    rel = (xy - le) @ np.array([[c, s], [-s, c]])
-    return rel / chord
+    """Coordinates shifted to x = 0 at the leading edge (least x) and scaled to a unit x-extent.
+
+    There is no rotation, and y is not shifted: files are assumed to have the chord along x (as
+    nearly all do); rotating onto the least-x point would tilt a cambered section's chord.
+    """
+    x_min, x_max = float(xy[:, 0].min()), float(xy[:, 0].max())
+    if x_max - x_min <= 0.0:
+        raise AirfoilError("airfoil coordinates have zero chord (all x are equal)")
+    return np.column_stack([(xy[:, 0] - x_min), xy[:, 1]]) / (x_max - x_min)
 
 
 # ---------------------------------------------------------------------------------------------

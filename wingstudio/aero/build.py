@@ -58,7 +58,7 @@ SPEED_OF_SOUND_MPS = 341.0
 """Drake's speed of sound: M = V/341."""
 MAX_SECTION_STALL_DEG = 25.0
 """Sections are analysed to at most this angle; larger stall angles are clipped (warning)."""
-MODEL_VERSION = "1"
+MODEL_VERSION = "2"
 """Bump when the composition changes, to invalidate cached tables."""
 SECTION_STEP_DEG = 0.5
 

@@ -12,7 +12,8 @@ The model (docs/aero.md):
   C_L(α) = c_l(α_e), C_D = c_d(α_e) + C_L²/(π e AR), C_M = c_m(α_e).
 - **Post stall**: the flat plate, C_L = sin 2α, C_D = c_d0 + (2 − c_d0) sin²α, and
   C_M = −C_N (x_cp/c − 0.25) with C_N = C_L cos α + C_D sin α and the centre of pressure
-  x_cp/c moving smoothly (monotone cubic) from 0.25 at α_s through 0.5 at 90° to 0.75 at 180°.
+  x_cp/c moving smoothly (C¹, see :func:`x_cp`) from 0.25 at α_s through 0.5 at 90° to 0.75
+  at 180°.
 - **Blend**: weight w = smoothstep((|α| − α_s)/Δ) (C¹), C = (1 − w)·attached + w·post stall.
 """
 
@@ -82,15 +83,20 @@ def flat_plate(alpha_rad: np.ndarray, cd0: float = 0.0) -> tuple[np.ndarray, np.
 
 
 def x_cp(alpha_abs_rad: np.ndarray, stall_rad: float) -> np.ndarray:
-    """Centre of pressure x_cp/c after stall: 0.25 at α_s, 0.5 at 90°, 0.75 at 180° (monotone
-    cubic through those points, so C¹), 0.25 below α_s."""
-    if stall_rad < np.pi / 2 - 1e-6:
-        knots_x, knots_y = [stall_rad, np.pi / 2, np.pi], [0.25, 0.5, 0.75]
-    else:
-        knots_x, knots_y = [stall_rad, np.pi], [0.25, 0.75]
-    curve = PchipInterpolator(knots_x, knots_y)
+    """Centre of pressure x_cp/c after stall, C¹ in α: 0.25 below α_s; from α_s to 90°
+    0.25 + 0.25·(1 − (1 − u)^2.5) with u = (|α| − α_s)/(90° − α_s); from 90° to 180°
+    0.5 + 0.25·sin²(90°·v) with v = (|α| − 90°)/90°. So 0.25 at α_s, 0.5 at 90°, 0.75 at 180°,
+    level at 90° and 180° (hence smooth across ±180°); NACA 0012 wind-tunnel values 0.43 at 45°
+    and 0.66 at 150° are met within 0.03. A stall angle beyond 90° runs the first form to 180°."""
+    theta = np.abs(np.asarray(alpha_abs_rad, dtype=float))
+    half = np.pi / 2
+    if stall_rad >= half:
+        u = np.clip((theta - stall_rad) / max(np.pi - stall_rad, 1e-9), 0.0, 1.0)
+        return 0.25 + 0.5 * (1.0 - (1.0 - u) ** 2.5)
+    u = np.clip((theta - stall_rad) / (half - stall_rad), 0.0, 1.0)
+    v = np.clip((theta - half) / half, 0.0, 1.0)
     return np.where(
-        alpha_abs_rad <= stall_rad, 0.25, curve(np.clip(alpha_abs_rad, stall_rad, np.pi))
+        theta <= half, 0.25 + 0.25 * (1.0 - (1.0 - u) ** 2.5), 0.5 + 0.25 * np.sin(half * v) ** 2
     )
 
 
