@@ -101,9 +101,10 @@ class State:
     """A full simulation state: time, DART's generalised positions ``q`` and velocities ``v``.
 
     The order is ``Simulation.position_names`` / ``velocity_names``: the root joint first (3-D:
-    rotation vector of ``R_WB`` then ``p_WB`` in world; velocities the angular velocity in the
-    body frame then the linear velocity of the root origin in world. Planar: ``z, x, θ`` and their
-    rates, θ about +y), then one entry per moving joint in the model's order.
+    rotation vector of ``R_WB`` then ``p_WB``; velocities the angular velocity ``w_WB`` then the
+    linear velocity of the root origin, both in world coordinates, as DART 6.20's ``FreeJoint``
+    has them; planar: ``z, x, θ`` and their rates, θ about +y), then one entry per moving joint
+    in the model's order.
     """
 
     t_s: float
@@ -239,14 +240,14 @@ class Simulation:
         self.wing_names = [w.element.name for w in self.model.wings]
         self.input_names = [c.name for c in self.model.inputs]
         self.position_names = [self._skel.getDof(i).getName() for i in range(self._skel.getNumDofs())]
-        self.velocity_names = [f"d/dt {n}" for n in self.position_names]
+        self.velocity_names = [f"rate:{n}" for n in self.position_names]
         self._u = np.zeros(len(self.model.inputs))
         self._table_options = dict(table_options or {})
         self.tables: dict[str, UniformTable] = {}
         """The coefficient tables in use by wing name (``"NAME:control_surface"`` for a panel):
         vectorised ``alpha_rad -> (cL, cD, cM)``, reusable as ``tables=`` of another simulation."""
         self._aero = aero
-        self._build_surfaces(tables or {}, aero)
+        self._build_surfaces(tables or {})
         self._build_thrusters()
         self._build_joint_inputs()
         limit2 = np.full(len(self.position_names), max_rate_radps**2)
@@ -274,7 +275,7 @@ class Simulation:
         except ValueError as exc:
             raise SimulationError(f"wing '{key}': {exc}") from exc
 
-    def _build_surfaces(self, tables: Mapping[str, object], aero: bool) -> None:
+    def _build_surfaces(self, tables: Mapping[str, object]) -> None:
         self._wing_surfaces: list[_Surface] = []   # one per wing, in model order
         self._panels: dict[int, tuple[_Surface, float, float, int]] = {}  # input → panel
         base_dir = Path(self.model.base_dir)
@@ -302,7 +303,7 @@ class Simulation:
                                           "has no input channel for it")
                 self._panels[i] = (panel, w.element.chord_m, cs, len(self._wing_surfaces) - 1)
         surfaces = self._wing_surfaces + [p[0] for p in self._panels.values()]
-        if not aero:
+        if not self._aero:
             surfaces = []
         self._aero_bodies = sorted({s.body for s in surfaces})
         self._surfaces = surfaces
@@ -387,7 +388,11 @@ class Simulation:
         """Clamp and apply ``u``: servo targets or joint torques, control-surface panel poses,
         thrust. DART keeps joint forces and external forces between steps (``step(False)``), so
         only a change needs work."""
-        u = np.clip(np.nan_to_num(u, nan=0.0), self._lower, self._upper)
+        if np.isnan(u).any():
+            bad = [n for n, x in zip(self.input_names, u, strict=True) if math.isnan(x)]
+            raise SimulationError(f"input {', '.join(bad)} is NaN at t = {self.time_s:.4f} s; "
+                                  "check the controller")
+        u = np.clip(u, self._lower, self._upper)
         if not force and np.array_equal(u, self._u):
             return
         self._u = u
@@ -414,7 +419,6 @@ class Simulation:
             F[b] += f
             T[b] += np.cross(p, f) + m
             self._thrust_B.append((name, b, p, f, m))
-        self._const_F, self._const_T = F, T
         per_body: dict[int, list] = {b: [] for b in self._aero_bodies}
         for k, s in enumerate(self._surfaces):
             R = s.X_BS[:3, :3]
@@ -458,16 +462,20 @@ class Simulation:
         v_W = np.array([speed_mps, 0.0, 0.0]) if v_WB_W_mps is None else np.asarray(v_WB_W_mps, float)
         w_W = np.asarray(w_WB_W_radps, float)
         p = np.asarray(p_WB_m, float)
+        roll, pitch, yaw = rpy_rad
+        if self.planar and max(abs(roll), abs(yaw), abs(p[1]), abs(v_W[1]), abs(w_W[0]),
+                               abs(w_W[2])) > 1e-12:
+            raise SimulationError("a planar simulation moves in the x-z plane with pitch only: "
+                                  "roll, yaw, y and the out-of-plane rates must be zero")
+        unknown = set(joint_positions or {}) - set(self.built.joints)
+        if unknown:
+            raise SimulationError(f"no moving joint named {', '.join(sorted(unknown))}; the "
+                                  f"joints are {', '.join(self.built.joints) or '(none)'}")
         saved = self.state
         self._skel.resetPositions()
         self._skel.resetVelocities()
         root = self.built.root_joint
         if self.planar:
-            roll, pitch, yaw = rpy_rad
-            if abs(roll) > 1e-12 or abs(yaw) > 1e-12 or abs(p[1]) > 1e-12 or abs(v_W[1]) > 1e-12 \
-                    or abs(w_W[0]) > 1e-12 or abs(w_W[2]) > 1e-12:
-                raise SimulationError("a planar simulation moves in the x-z plane with pitch only: "
-                                      "roll, yaw, y and the out-of-plane rates must be zero")
             root.setPositions(np.array([p[2], p[0], pitch]))
             root.setVelocities(np.array([v_W[2], v_W[0], w_W[1]]))
         else:
@@ -476,8 +484,6 @@ class Simulation:
             root.setLinearVelocity(v_W)
             root.setAngularVelocity(w_W)
         for name, value in (joint_positions or {}).items():
-            if name not in self.built.joints:
-                raise SimulationError(f"no moving joint named '{name}'")
             self.built.joints[name].setPosition(0, float(value))
         state = State(0.0, self._skel.getPositions(), self._skel.getVelocities())
         self.set_state(saved)
