@@ -1,0 +1,783 @@
+"""The Simulate panel: fly the document's aircraft in DART, live, beside the editor.
+
+A worker thread owns the :class:`~wingstudio.dynamics.Simulation`: it steps it in real time (times
+a speed factor), records the run, and draws every frame (≥ 30 per second) into the shared scene:
+the link meshes at the simulated poses, lift (blue) and drag (red) at every wing with a label of
+its α and airspeed, thrust (green), the trail of the root link and a ground grid; a follow camera
+keeps the aircraft in view. The studio computes no forces: it draws what the simulation returns.
+
+The world is built from the session's document at each reset, so edits made while paused (or
+flying) take effect at the next reset. Touching the ground, or a diverging state, pauses the run
+with a message.
+
+At t = 0 the aircraft is drawn at its edit pose, where the gizmo and clicks work; from the first
+step on it is drawn where it flies. The editor's scene nodes are moved, not copied: every node
+under ``/visual/LINK``, ``/collision/LINK`` and ``/force/ELEMENT`` hangs from a group that
+follows its link's body.
+
+Example::
+
+    studio = Studio.open(Path("sample_models/plane/plane.urdf"))
+    live = studio.live                       # the Studio builds one
+    live.reset().result()                    # builds the world (in the worker)
+    live.set_input("propeller", 0.8)
+    live.play(); time.sleep(3.0); live.pause()
+    live.telemetry.column("height_m")[-1], live.sim_time_s
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import math
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+import viser
+import viser.transforms as tf
+
+from wingstudio.dynamics import DivergenceError, Recorder, Simulation, SimulationError, State
+from wingstudio.model import ModelError
+from wingstudio.model.sim import SimModel
+
+from .scene import SceneView
+from .session import Change, EditSession
+
+T = TypeVar("T")
+
+LIFT_RGB = (40, 90, 255)
+DRAG_RGB = (230, 30, 30)
+THRUST_RGB = (20, 180, 60)
+TRAIL_RGB = (255, 140, 0)
+FRAME_RATE_HZ = 40.0
+PLOT_RATE_HZ = 4.0
+RECORD_EVERY_S = 0.01
+TRAIL_EVERY_S = 0.02
+TRAIL_CHUNK = 64
+PLOT_POINTS = 800
+GROUND_Z_M = 0.0
+GRAVITY_MPS2 = 9.81
+
+
+@dataclass(frozen=True)
+class FlightSetup:
+    """The initial condition of a run: the root link's origin at ``height_m`` above the ground,
+    flying along world +x at ``speed_mps``, pitched ``pitch_up_deg`` nose up (URDF pitch is
+    positive nose *down*, so the root's rpy is ``(0, −pitch_up, 0)``)."""
+
+    speed_mps: float = 7.0
+    height_m: float = 20.0
+    pitch_up_deg: float = 0.0
+    planar: bool = False
+
+    def state(self, sim: Simulation, joint_positions: dict[str, float]) -> State:
+        """The simulation's state for this setup, the joints at ``joint_positions`` (rad)."""
+        return sim.initial_state(speed_mps=self.speed_mps,
+                                 rpy_rad=(0.0, -math.radians(self.pitch_up_deg), 0.0),
+                                 p_WB_m=(0.0, 0.0, GROUND_Z_M + self.height_m),
+                                 joint_positions=joint_positions)
+
+
+@dataclass(frozen=True)
+class Slider:
+    """How one input is shown: ``value = shown * factor`` (degrees for angles)."""
+
+    name: str
+    label: str
+    lower: float
+    upper: float
+    step: float
+    factor: float
+
+
+def input_sliders(model: SimModel) -> list[Slider]:
+    """One slider per input in Drake's order: joint and control-surface angles in degrees,
+    prismatic joints in metres, thrust and propellor in their input units, within the limits.
+
+    Example::
+
+        [s.label for s in input_sliders(doc.simulation_view())]
+        # ['elevator_joint (deg)']
+    """
+    joints = {j.name: j for j in model.joints}
+    out = []
+    for c in model.inputs:
+        lower, upper = c.lower, c.upper
+        angle = c.kind == "control_surface" or (
+            c.kind == "joint" and c.target in joints and joints[c.target].type != "prismatic")
+        if angle:
+            lower = math.degrees(lower) if math.isfinite(lower) else -180.0
+            upper = math.degrees(upper) if math.isfinite(upper) else 180.0
+            out.append(Slider(c.name, f"{c.name} (deg)", lower, upper, 0.5, math.pi / 180.0))
+            continue
+        lower = lower if math.isfinite(lower) else -1.0
+        upper = upper if math.isfinite(upper) else 1.0
+        unit = " (m)" if c.kind == "joint" else ""
+        out.append(Slider(c.name, f"{c.name}{unit}", lower, upper, (upper - lower) / 100.0, 1.0))
+    return out
+
+
+def lift_drag_W(force_W: np.ndarray, R_WW: np.ndarray, alpha_rad: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Split a wing's aerodynamic force (world) into lift and drag for drawing.
+
+    The wing meets the air at ``alpha_rad`` in its x-z plane (aero-model.md §4: α = atan2(−v_z,
+    v_x) with v the wing origin's velocity relative to the air, in the wing frame W), so the
+    drag direction is ``−R_WW·(cos α, 0, −sin α)``. Drag is the force's component along it, lift
+    the rest (perpendicular to the flow).
+
+    Example::
+
+        lift, drag = lift_drag_W(np.array([-0.1, 0, 2.0]), np.eye(3), 0.0)   # (0,0,2), (−0.1,0,0)
+    """
+    d_W = -R_WW @ np.array([math.cos(alpha_rad), 0.0, -math.sin(alpha_rad)])
+    drag = float(force_W @ d_W) * d_W
+    return force_W - drag, drag
+
+
+@dataclass(frozen=True)
+class Frame:
+    """What one drawing shows, taken from the simulation in the worker thread.
+
+    ``X_WB`` by body name; ``arrows`` as (start point, force (N), rgb); ``wings`` as
+    ``(name, p_WE, alpha_rad, airspeed_mps)``.
+    """
+
+    t_s: float
+    X_WB: dict[str, np.ndarray]
+    arrows: list[tuple[np.ndarray, np.ndarray, tuple[int, int, int]]]
+    wings: list[tuple[str, np.ndarray, float, float]]
+
+    @staticmethod
+    def of(sim: Simulation) -> Frame:
+        X_WB = sim.poses()
+        loads = sim.element_loads()
+        flow = sim.wing_flow()
+        arrows = []
+        wings = []
+        for w in sim.model.wings:
+            name = w.element.name
+            alpha, speed = flow[name]
+            load = loads[name]
+            R_WW = X_WB[w.body][:3, :3] @ np.asarray(w.X_BW)[:3, :3]
+            lift, drag = lift_drag_W(load.force_W, R_WW, alpha)
+            arrows += [(load.p_WE, lift, LIFT_RGB), (load.p_WE, drag, DRAG_RGB)]
+            wings.append((name, load.p_WE, alpha, speed))
+        for t in sim.model.thrusters:
+            load = loads[t.element.name]
+            arrows.append((load.p_WE, load.force_W, THRUST_RGB))
+        return Frame(sim.time_s, X_WB, arrows, wings)
+
+
+@dataclass
+class Telemetry:
+    """The plotted quantities, one sample per :data:`RECORD_EVERY_S` of simulated time.
+
+    Columns: ``t_s``, ``airspeed_mps`` (speed of the root origin through the still air),
+    ``height_m`` (root origin above the ground), ``pitch_up_deg`` (nose up positive) and
+    ``alpha_deg:WING`` per wing.
+    """
+
+    wing_names: list[str]
+    rows: list[list[float]] = field(default_factory=list)
+
+    @property
+    def columns(self) -> list[str]:
+        return ["t_s", "airspeed_mps", "height_m", "pitch_up_deg",
+                *(f"alpha_deg:{w}" for w in self.wing_names)]
+
+    def sample(self, sim: Simulation) -> None:
+        root = sim.model.root
+        speed = float(np.linalg.norm(sim.velocities()[root][1]))
+        flow = sim.wing_flow()
+        row = [sim.time_s, speed, float(sim.root_pose()[2, 3]) - GROUND_Z_M,
+               -math.degrees(sim.root_rpy_rad()[1])]
+        self.rows.append(row + [math.degrees(flow[w][0]) for w in self.wing_names])
+
+    def column(self, name: str) -> np.ndarray:
+        return np.array([r[self.columns.index(name)] for r in self.rows])
+
+    def decimated(self, max_points: int = PLOT_POINTS) -> np.ndarray:
+        """The rows as an array, every k-th row so that at most ``max_points`` remain (the last
+        row always kept)."""
+        table = np.asarray(self.rows, dtype=float).reshape(len(self.rows), len(self.columns))
+        k = max(1, math.ceil(len(table) / max_points))
+        if k == 1 or len(table) == 0:
+            return table
+        return np.vstack([table[::k], table[-1:]])
+
+
+class LiveScene:
+    """The simulation's scene nodes: link groups moved to the body poses, arrows, labels, trail,
+    ground; and the follow camera.
+
+    Example::
+
+        scene = LiveScene(server, view)
+        scene.show(Frame.of(sim), sim.model, arrow_m_per_n=0.05, follow=True)
+        scene.rest(doc_links)                   # back to the edit pose
+    """
+
+    def __init__(self, server: viser.ViserServer, view: SceneView) -> None:
+        self.server = server
+        self.view = view
+        s = view.scale_m or 1.0
+        self._arrow_style = {"shaft_radius": 0.006 * s, "head_radius": 0.016 * s,
+                             "head_length": 0.04 * s}
+        self._arrows: viser.ArrowsHandle | None = None
+        self._labels: dict[str, viser.LabelHandle] = {}
+        self._trail: list[np.ndarray] = []
+        self._trail_nodes: list[viser.LineSegmentsHandle] = []
+        self._moved: set[str] = set()
+        self.ground = server.scene.add_grid(
+            "/live/ground", 400.0, 400.0, cell_size=1.0, section_size=10.0,
+            position=(0.0, 0.0, GROUND_Z_M), visible=False)
+        self.flying = False
+
+    def show(self, frame: Frame, model: SimModel, links: dict[str, list[str]],
+             arrow_m_per_n: float, follow: bool) -> None:
+        """Draw ``frame``: ``links`` maps each body to the scene groups that follow it."""
+        with self.server.atomic():
+            self._set_flying(True)
+            for body, groups in links.items():
+                X_WB = frame.X_WB.get(body)
+                rest = self.view.X_WL.get(body)
+                if X_WB is None or rest is None:
+                    continue
+                delta = X_WB @ np.linalg.inv(rest)
+                wxyz = tf.SO3.from_matrix(delta[:3, :3]).wxyz
+                for group in groups:
+                    handle = self.server.scene.get_handle_by_name(group)
+                    if handle is not None:
+                        handle.wxyz = wxyz
+                        handle.position = delta[:3, 3]
+                        self._moved.add(group)
+            self._draw_arrows(frame, arrow_m_per_n)
+            self._draw_labels(frame)
+            self._draw_trail(frame.X_WB[model.root][:3, 3])
+            if follow:
+                self._follow(frame.X_WB[model.root][:3, 3])
+
+    def rest(self, camera_target_W: np.ndarray | None = None) -> None:
+        """Back to the edit pose: groups at identity, no arrows, labels or trail; a follow
+        camera comes back to ``camera_target_W``."""
+        with self.server.atomic():
+            for group in self._moved:
+                handle = self.server.scene.get_handle_by_name(group)
+                if handle is not None:
+                    handle.wxyz = (1.0, 0.0, 0.0, 0.0)
+                    handle.position = (0.0, 0.0, 0.0)
+            self._moved.clear()
+            if self._arrows is not None:
+                self._arrows.remove()
+                self._arrows = None
+            for label in self._labels.values():
+                label.remove()
+            self._labels.clear()
+            for node in self._trail_nodes:
+                node.remove()
+            self._trail_nodes.clear()
+            self._trail.clear()
+            if self.flying and camera_target_W is not None:
+                self._follow(camera_target_W)
+            self._set_flying(False)
+
+    def _set_flying(self, flying: bool) -> None:
+        """While flying, the ground shows and the editing aids (link frames, joint axes) hide."""
+        if flying == self.flying:
+            return
+        self.flying = flying
+        self.ground.visible = flying
+        for group in ("/frames", "/joints"):
+            handle = self.server.scene.get_handle_by_name(group)
+            if handle is not None:
+                handle.visible = not flying
+
+    def _draw_arrows(self, frame: Frame, arrow_m_per_n: float) -> None:
+        kept = [(p, f, rgb) for p, f, rgb in frame.arrows if float(f @ f) > 1e-12]
+        if not kept:
+            kept = [(np.zeros(3), np.zeros(3), LIFT_RGB)]
+        points = np.array([[p, p + arrow_m_per_n * f] for p, f, _ in kept], dtype=np.float32)
+        colors = np.array([rgb for _, _, rgb in kept], dtype=np.uint8)
+        if self._arrows is None or len(self._arrows.points) != len(points):
+            if self._arrows is not None:
+                self._arrows.remove()
+            self._arrows = self.server.scene.add_arrows("/live/arrows", points, colors,
+                                                        **self._arrow_style)
+            return
+        self._arrows.points = points
+        self._arrows.colors = colors
+
+    def _draw_labels(self, frame: Frame) -> None:
+        lift_m = 0.05 * (self.view.scale_m or 1.0)
+        for name, p_WE, alpha, speed in frame.wings:
+            text = f"{name}: α {math.degrees(alpha):+.1f}°, {speed:.1f} m/s"
+            position = p_WE + np.array([0.0, 0.0, lift_m])
+            label = self._labels.get(name)
+            if label is None:
+                self._labels[name] = self.server.scene.add_label(
+                    f"/live/labels/{name}", text, position=position, font_screen_scale=0.8,
+                    anchor="bottom-center")
+            else:
+                label.text = text
+                label.position = position
+
+    def _draw_trail(self, p_WR: np.ndarray) -> None:
+        if self._trail and float(np.linalg.norm(p_WR - self._trail[-1])) < 1e-6:
+            return
+        self._trail.append(p_WR.copy())
+        if len(self._trail) < 2:
+            return
+        chunk = len(self._trail_nodes) - 1
+        if chunk < 0 or len(self._trail) > TRAIL_CHUNK:
+            self._trail = self._trail[-2:] if len(self._trail) > TRAIL_CHUNK else self._trail
+            chunk += 1
+        points = np.stack(self._trail)
+        segments = np.stack([points[:-1], points[1:]], axis=1).astype(np.float32)
+        if chunk == len(self._trail_nodes):
+            self._trail_nodes.append(self.server.scene.add_line_segments(
+                f"/live/trail/{chunk}", segments, TRAIL_RGB, line_width=2.0))
+        else:
+            self._trail_nodes[chunk].points = segments
+            self._trail_nodes[chunk].colors = np.broadcast_to(
+                np.array(TRAIL_RGB, np.uint8), segments.shape).copy()
+
+    def _follow(self, target_W: np.ndarray) -> None:
+        for client in self.server.get_clients().values():
+            camera = client.camera
+            offset = camera.position - camera.look_at
+            with client.atomic():
+                camera.look_at = target_W
+                camera.position = target_W + offset
+
+
+class LivePanel:
+    """The Simulate, Inputs and Telemetry folders, and the worker thread that flies the model.
+
+    Commands (:meth:`play`, :meth:`pause`, :meth:`step`, :meth:`reset`, :meth:`csv_bytes`) run in
+    the worker; the methods that return a ``Future`` let a caller wait for them.
+    """
+
+    def __init__(self, server: viser.ViserServer, session: EditSession, view: SceneView) -> None:
+        self.server = server
+        self.session = session
+        self.view = view
+        self.scene = LiveScene(server, view)
+        self.sim: Simulation | None = None
+        self.recorder: Recorder | None = None
+        self.telemetry = Telemetry([])
+        self.state = "idle"
+        self.frames_drawn = 0
+        self.realtime_ratio = 0.0
+        self._inputs: dict[str, float] = {}
+        self._inputs_changed = False
+        self._edited = False
+        self._message = ""
+        self._carry_steps = 0.0
+        self._since_record_s = 0.0
+        self._commands: list[tuple[Callable[[], Any], concurrent.futures.Future]] = []
+        self._playing = False
+        self._closed = False
+        self._dirty = False
+        self._wake = threading.Condition()
+        self._sliders: dict[str, tuple[Slider, viser.GuiSliderHandle]] = {}
+        self._build_gui(session.doc.simulation_view())
+        session.on_change(self._document_changed)
+        self._thread = threading.Thread(target=self._loop, name="live-simulation", daemon=True)
+        self._thread.start()
+
+    # --- public commands ------------------------------------------------------------------------
+
+    @property
+    def sim_time_s(self) -> float:
+        return self.sim.time_s if self.sim is not None else 0.0
+
+    @property
+    def setup(self) -> FlightSetup:
+        """The initial condition the panel's fields describe (used at the next reset)."""
+        return FlightSetup(float(self._speed.value), float(self._height.value),
+                           float(self._pitch.value), self._mode.value == "planar (x-z)")
+
+    def play(self) -> concurrent.futures.Future:
+        """Fly (building the world first if there is none)."""
+        return self._submit(self._play)
+
+    def pause(self) -> concurrent.futures.Future:
+        return self._submit(self._pause)
+
+    def step(self) -> concurrent.futures.Future:
+        """One time step of the simulation (1 ms by default), then pause."""
+        return self._submit(self._single_step)
+
+    def reset(self) -> concurrent.futures.Future:
+        """Rebuild the world from the document and go back to the initial condition."""
+        return self._submit(self._reset)
+
+    def csv_bytes(self) -> concurrent.futures.Future:
+        """The recorded run as CSV (the :class:`~wingstudio.dynamics.Recorder` columns)."""
+        return self._submit(self._csv)
+
+    def set_input(self, name: str, value: float) -> None:
+        """Set an input in its simulation units (rad, or the thrust's units); moves its slider."""
+        slider, handle = self._sliders[name]
+        handle.value = float(np.clip(value / slider.factor, slider.lower, slider.upper))
+
+    def close(self) -> None:
+        """Stop the worker thread."""
+        with self._wake:
+            self._closed = True
+            self._wake.notify()
+        self._thread.join(timeout=5.0)
+
+    # --- GUI ------------------------------------------------------------------------------------
+
+    def _build_gui(self, model: SimModel) -> None:
+        gui = self.server.gui
+        nominal = next((w.element.nominal_speed_mps for w in model.wings), 7.0)
+        with gui.add_folder("Simulate"):
+            self._status = gui.add_markdown("**Ready.** Press Play to fly the model.")
+            self._speed = gui.add_number("initial speed (m/s)", float(nominal), min=0.0, step=0.1)
+            self._height = gui.add_number("initial height (m)", 20.0, min=0.0, step=0.5)
+            self._pitch = gui.add_number("initial pitch (deg, nose up +)", 0.0, min=-90.0,
+                                         max=90.0, step=0.5)
+            self._mode = gui.add_dropdown("mode", ("3-D", "planar (x-z)"), initial_value="3-D")
+            self._play_button = gui.add_button("Play", color="green")
+            self._pause_button = gui.add_button("Pause")
+            self._step_button = gui.add_button("Step (one time step)")
+            self._reset_button = gui.add_button("Reset")
+            self._factor = gui.add_slider("speed (× real time)", 0.1, 4.0, 0.1, 1.0)
+            self._arrow_scale = gui.add_slider("arrow scale (×)", 0.1, 10.0, 0.1, 1.0)
+            self._follow = gui.add_checkbox("follow camera", True)
+        self._play_button.on_click(lambda _: self.play())
+        self._pause_button.on_click(lambda _: self.pause())
+        self._step_button.on_click(lambda _: self.step())
+        self._reset_button.on_click(lambda _: self.reset())
+        self._arrow_scale.on_update(lambda _: self._redraw())
+        self._inputs_folder = gui.add_folder("Inputs")
+        self._rebuild_sliders(model)
+        with gui.add_folder("Telemetry"):
+            self._readout = gui.add_markdown("t = 0 s")
+            self._plots: dict[str, viser.GuiUplotHandle] = {}
+            self._plot_folder = gui.add_folder("plots", expand_by_default=True)
+            self._download = gui.add_button("Download CSV")
+        self._download.on_click(self._download_csv)
+        self._rebuild_plots([w.element.name for w in model.wings])
+
+    def _rebuild_sliders(self, model: SimModel) -> None:
+        sliders = input_sliders(model)
+        if [s for s, _ in self._sliders.values()] == sliders:
+            return
+        for _, handle in self._sliders.values():
+            handle.remove()
+        self._sliders = {}
+        self._inputs = {}
+        with self._inputs_folder:
+            for s in sliders:
+                initial = float(np.clip(0.0, s.lower, s.upper))
+                handle = self.server.gui.add_slider(s.label, s.lower, s.upper, s.step, initial)
+                handle.on_update(lambda _, s=s, h=handle: self._slider_moved(s, h))
+                self._sliders[s.name] = (s, handle)
+                self._inputs[s.name] = initial * s.factor
+        self._inputs_changed = True
+
+    def _slider_moved(self, slider: Slider, handle: viser.GuiSliderHandle) -> None:
+        with self._wake:
+            self._inputs[slider.name] = float(handle.value) * slider.factor
+            self._inputs_changed = True
+            self._dirty = True
+            self._wake.notify()
+
+    def _rebuild_plots(self, wing_names: list[str]) -> None:
+        """One chart per quantity against simulated time; α has a series per wing."""
+        for handle in self._plots.values():
+            handle.remove()
+        charts = {"airspeed": ("airspeed (m/s)", [("airspeed", "#1f77b4")]),
+                  "height": ("height above ground (m)", [("height", "#2ca02c")]),
+                  "pitch": ("pitch (deg, nose up +)", [("pitch", "#9467bd")]),
+                  "alpha": ("α per wing (deg)", list(zip(wing_names, _palette(len(wing_names)),
+                                                         strict=True)))}
+        self._plots = {}
+        with self._plot_folder:
+            for key, (title, series) in charts.items():
+                if not series:
+                    continue
+                config = ({"label": "t (s)"},
+                          *({"label": label, "stroke": color, "width": 2} for label, color in series))
+                self._plots[key] = self.server.gui.add_uplot(
+                    tuple(np.zeros(0) for _ in config), config, title=title,
+                    scales={"x": {"time": False}}, aspect=2.0)
+
+    def _download_csv(self, event: viser.GuiEvent) -> None:
+        if event.client is None:
+            return
+        data = self.csv_bytes().result(timeout=30.0)
+        if data is None:
+            self._notify("Download CSV", "nothing recorded yet: press Play first", event.client)
+            return
+        name = f"{self.session.doc.name}-flight.csv"
+        event.client.send_file_download(name, data)
+
+    def _notify(self, title: str, body: str, client: viser.ClientHandle | None = None,
+                color: str = "blue") -> None:
+        clients = [client] if client is not None else list(self.server.get_clients().values())
+        for c in clients:
+            c.add_notification(title, body, color=color, auto_close_seconds=10.0)  # type: ignore[arg-type]
+
+    def _document_changed(self, change: Change) -> None:
+        if self.sim is None:
+            return
+        self._edited = True
+        self._status.content = self._status_text()
+        self._redraw()
+
+    # --- worker ---------------------------------------------------------------------------------
+
+    def _submit(self, command: Callable[[], T]) -> concurrent.futures.Future:
+        future: concurrent.futures.Future = concurrent.futures.Future()
+        with self._wake:
+            self._commands.append((command, future))
+            self._wake.notify()
+        return future
+
+    def _redraw(self) -> None:
+        with self._wake:
+            self._dirty = True
+            self._wake.notify()
+
+    def _loop(self) -> None:
+        """Wait for work; while flying, advance by the wall time since the last frame (times the
+        speed factor, at most 0.25 s of it, so a stall does not turn into a burst) and draw."""
+        period = 1.0 / FRAME_RATE_HZ
+        last_wall: float | None = None
+        last_plot = 0.0
+        window: list[tuple[float, float]] = []
+        while True:
+            with self._wake:
+                while not (self._closed or self._playing or self._commands or self._dirty):
+                    self._wake.wait()
+                if self._closed:
+                    return
+                commands, self._commands = self._commands, []
+                self._dirty = False
+            tick = time.perf_counter()
+            for command, future in commands:
+                try:
+                    future.set_result(command())
+                except Exception as exc:  # the caller sees it through the future
+                    future.set_exception(exc)
+            if self._playing and self.sim is not None:
+                wall = 0.0 if last_wall is None else min(tick - last_wall, 0.25)
+                last_wall = tick
+                self._advance(wall * float(self._factor.value))
+                window = [(w, t) for w, t in window if tick - w < 2.0] + [(tick, self.sim.time_s)]
+                if len(window) > 1 and window[-1][0] > window[0][0]:
+                    self.realtime_ratio = ((window[-1][1] - window[0][1])
+                                           / (window[-1][0] - window[0][0]))
+            else:
+                last_wall = None
+                window = []
+            plots = not self._playing or tick - last_plot >= 1.0 / PLOT_RATE_HZ
+            if plots:
+                last_plot = tick
+            self._draw(plots)
+            if self._playing:
+                time.sleep(max(0.0, period - (time.perf_counter() - tick)))
+
+    def _build(self) -> Simulation:
+        """A new simulation of the document as it is now, at the panel's initial condition."""
+        with self.session.lock:
+            model = self.session.doc.simulation_view()
+        self._status.content = "**Building the world** (coefficient tables, DART)…"
+        setup = self.setup
+        sim = Simulation(model, planar=setup.planar, ground_z_m=GROUND_Z_M)
+        self._rebuild_sliders(model)
+        if sim.wing_names != self.telemetry.wing_names:
+            self._rebuild_plots(sim.wing_names)
+        inputs = self._take_inputs(force=True)
+        joints = {c.target: inputs[c.name] for c in model.inputs
+                  if c.kind == "joint" and c.name in inputs}
+        sim.reset(setup.state(sim, joints))
+        sim.run(0.0, inputs)
+        return sim
+
+    def _take_inputs(self, force: bool = False) -> dict[str, float] | None:
+        """The sliders' values if they moved since the last call (or ``force``), else None."""
+        with self._wake:
+            if not (self._inputs_changed or force):
+                return None
+            self._inputs_changed = False
+            return dict(self._inputs)
+
+    def _reset(self) -> None:
+        self._playing = False
+        try:
+            sim = self._build()
+        except (SimulationError, ModelError) as exc:
+            self.sim = None
+            self.recorder = None
+            self.state = "error"
+            self._message = f"**Cannot simulate this model:** {exc}"
+            self._notify("Cannot simulate", str(exc), color="red")
+            self.scene.rest()
+            return
+        self.sim = sim
+        self._edited = False
+        self._carry_steps = 0.0
+        self._since_record_s = 0.0
+        self.recorder = Recorder(sim, element_loads=False)
+        self.recorder.record()
+        self.telemetry = Telemetry(list(sim.wing_names))
+        self.telemetry.sample(sim)
+        self.state = "ready"
+        self._message = ""
+        rest = self.view.X_WL.get(sim.model.root)
+        follow = bool(self._follow.value) and rest is not None
+        self.scene.rest(rest[:3, 3] if follow and rest is not None else None)
+
+    def _play(self) -> None:
+        if self.sim is None or self.state == "error":
+            self._reset()
+            if self.sim is None:
+                return
+        if self.state == "stopped":
+            self._notify("Play", "the run has stopped: press Reset to fly again")
+            return
+        self._playing = True
+        self.state = "flying"
+
+    def _pause(self) -> None:
+        self._playing = False
+        if self.state == "flying":
+            self.state = "paused"
+
+    def _single_step(self) -> None:
+        if self.sim is None or self.state == "error":
+            self._reset()
+        if self.sim is None or self.state == "stopped":
+            return
+        self._playing = False
+        self.state = "paused"
+        self._advance(self.sim.dt_s)
+
+    def _csv(self) -> bytes | None:
+        if self.recorder is None or len(self.recorder) < 2:
+            return None
+        with tempfile.TemporaryDirectory() as folder:
+            return self.recorder.to_csv(Path(folder) / "flight.csv").read_bytes()
+
+    def _advance(self, seconds: float) -> None:
+        """Step the simulation by ``seconds`` of simulated time, in whole time steps (the
+        remainder carries over), recording every :data:`RECORD_EVERY_S`."""
+        sim = self.sim
+        assert sim is not None and self.recorder is not None
+        exact = seconds / sim.dt_s + self._carry_steps
+        steps = int(exact)
+        self._carry_steps = exact - steps
+        inputs = self._take_inputs()
+        u = None if inputs is None else {k: v for k, v in inputs.items() if k in sim.input_names}
+        contacts = sim.built.world.getLastCollisionResult
+        try:
+            for _ in range(steps):
+                sim.step(u)
+                u = None
+                self._since_record_s += sim.dt_s
+                if self._since_record_s >= RECORD_EVERY_S - 1e-9:
+                    self._since_record_s = 0.0
+                    self.recorder.record()
+                    self.telemetry.sample(sim)
+                if contacts().getNumContacts() > 0:
+                    self._stop("touched the ground",
+                               f"at t = {sim.time_s:.2f} s, {sim.root_pose()[0, 3]:.1f} m "
+                               "downrange. Press Reset to fly again.")
+                    return
+        except DivergenceError as exc:
+            self._stop("diverged", f"{exc}. Press Reset to start again.")
+
+    def _stop(self, what: str, detail: str) -> None:
+        assert self.sim is not None and self.recorder is not None
+        self._playing = False
+        self.state = "stopped"
+        self.recorder.record()
+        self.telemetry.sample(self.sim)
+        self._message = f"**Stopped: the aircraft {what}** {detail}"
+        self._notify(f"Simulation stopped: {what}", detail,
+                     color="red" if what == "diverged" else "yellow")
+
+    # --- drawing --------------------------------------------------------------------------------
+
+    def _draw(self, plots: bool) -> None:
+        """One frame: the scene (once the run has started), the status, readout and plots."""
+        sim = self.sim
+        if sim is not None and sim.time_s > 0.0:
+            weight_n = GRAVITY_MPS2 * sum(b.mass_kg for b in sim.model.bodies)
+            m_per_n = 0.4 * (self.view.scale_m or 1.0) / max(weight_n, 1e-9)
+            self.scene.show(Frame.of(sim), sim.model, self._groups(sim.model),
+                            m_per_n * float(self._arrow_scale.value), bool(self._follow.value))
+            self.frames_drawn += 1
+        self._status.content = self._status_text()
+        if self.telemetry.rows:
+            self._readout.content = self._readout_text()
+            if plots:
+                self._draw_plots()
+
+    def _groups(self, model: SimModel) -> dict[str, list[str]]:
+        """The scene groups that follow each body: its links' visuals and collisions (merged
+        links included) and the force elements on them."""
+        body_of = {b.name: b.name for b in model.bodies}
+        body_of.update({m: b.name for b in model.bodies for m in b.merged})
+        groups: dict[str, list[str]] = {b.name: [] for b in model.bodies}
+        with self.session.lock:
+            doc = self.session.doc
+            for link in doc.links:
+                body = body_of.get(link.name, model.root)
+                groups[body] += [f"/visual/{link.name}", f"/collision/{link.name}"]
+            for element in doc.force_elements:
+                body = body_of.get(element.parent, model.root)
+                groups[body].append(f"/force/{element.name}")
+        return groups
+
+    def _status_text(self) -> str:
+        words = {"idle": "**Ready.** Press Play to fly the model.",
+                 "ready": "**Ready** at t = 0: press Play.",
+                 "flying": "**Flying.**",
+                 "paused": "**Paused.**",
+                 "stopped": "", "error": ""}
+        text = self._message or words[self.state]
+        if self.sim is not None and self.state in ("flying", "paused"):
+            text += f" t = {self.sim.time_s:.2f} s"
+        if self._edited:
+            text += "\n\n*The model changed since this run was built: press Reset to fly it.*"
+        return text
+
+    def _readout_text(self) -> str:
+        row = self.telemetry.rows[-1]
+        cols = self.telemetry.columns
+        alphas = ", ".join(f"{c.split(':', 1)[1]} {v:+.1f}°" for c, v in zip(cols[4:], row[4:],
+                                                                              strict=True))
+        return (f"t = {row[0]:.2f} s · height {row[2]:.2f} m · airspeed {row[1]:.2f} m/s · "
+                f"pitch {row[3]:+.1f}° nose up  \nα: {alphas or '—'}  \n"
+                f"{self._speed_ratio_text()}")
+
+    def _speed_ratio_text(self) -> str:
+        ratio = f"{self.realtime_ratio:.2f}" if self.state == "flying" else "—"
+        return f"simulated / wall time {ratio} (asked {float(self._factor.value):.1f}×)"
+
+    def _draw_plots(self) -> None:
+        table = self.telemetry.decimated()
+        t = table[:, 0]
+        self._plots["airspeed"].data = (t, table[:, 1])
+        self._plots["height"].data = (t, table[:, 2])
+        self._plots["pitch"].data = (t, table[:, 3])
+        if "alpha" in self._plots:
+            self._plots["alpha"].data = (t, *(table[:, k] for k in range(4, table.shape[1])))
+
+
+def _palette(n: int) -> list[str]:
+    colors = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+              "#7f7f7f", "#bcbd22", "#17becf"]
+    return [colors[k % len(colors)] for k in range(n)]
