@@ -6,7 +6,9 @@ vortex lattice sees it). The geometry file comes from ``templates/avl_wing.avl``
 
 Conventions: α in degrees; reference area S = c·b, chord c, span b; moment reference at the
 quarter chord of the root (the wing origin), C_m positive nose up (aerodynamic convention).
-CDi is AVL's Trefftz-plane induced drag, and e = CL²/(π·AR·CDi) its span efficiency.
+CL and CDi are AVL's Trefftz-plane (far-field) lift and induced drag, the pair its span
+efficiency e = CL²/(π·AR·CDi) is defined by (the surface-integrated CL differs by < 0.6 % at
+10°).
 
 Example::
 
@@ -52,8 +54,8 @@ class AvlResult:
     """AVL's finite-wing coefficients over α, and the linear fit through them.
 
     ``CL_alpha_per_rad`` and ``alpha0_deg`` (zero-lift angle) come from a line through the three
-    angles nearest 0°; ``e`` is the span efficiency at the angle of most lift (it varies by less
-    than 0.1 % over the sweep). ``files`` holds the geometry
+    angles nearest 0°; ``e`` is AVL's span efficiency at the angle of most lift (constant over
+    the sweep for a flat wing, within 2 % for a cambered one). ``files`` holds the geometry
     file, the camber-line file and a text table of the results (name → text).
     """
 
@@ -165,7 +167,7 @@ def _sweep(solver, alpha_max_deg: float) -> np.ndarray:
         solver.set_variable("alpha", float(alpha))
         solver.execute_run()
         forces = solver.get_total_forces()
-        rows.append((alpha, forces["CL"], forces["CDff"], forces["Cm"], forces["e"]))
+        rows.append((alpha, forces["CLff"], forces["CDff"], forces["Cm"], forces["e"]))
     table = np.array(rows, dtype=float)
     if not np.all(np.isfinite(table)):
         raise AvlError("AVL returned non-finite coefficients")
