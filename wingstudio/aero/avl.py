@@ -18,6 +18,7 @@ Example::
 
 from __future__ import annotations
 
+import functools
 import os
 import sys
 import tempfile
@@ -72,6 +73,7 @@ class AvlResult:
     files: dict[str, str] = field(default_factory=dict)
 
 
+@functools.cache
 def avl_version() -> str | None:
     """``"optvl 2.5.0"``, or None when optvl is not installed."""
     try:

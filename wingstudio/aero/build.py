@@ -24,6 +24,7 @@ Example::
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -166,9 +167,17 @@ def default_cache_dir() -> Path:
 def _file_digest(path: Path | None) -> str:
     if path is None or not path.is_file():
         return ""
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    stat = path.stat()
+    return _digest(str(path), stat.st_mtime_ns, stat.st_size)
 
 
+@functools.lru_cache(maxsize=256)
+def _digest(path: str, mtime_ns: int, size: int) -> str:
+    """SHA-256 of a file, remembered per (path, modification time, size)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+@functools.cache
 def _neuralfoil_version() -> str | None:
     from importlib import metadata
 
@@ -205,15 +214,18 @@ def cache_key(spec: WingSpec, options: BuildOptions) -> str:
 
 
 def _cache_path(options: BuildOptions, key: str) -> Path:
-    return (options.cache_dir or default_cache_dir()) / "tables" / f"{key}.npz"
+    return (options.cache_dir or default_cache_dir()) / "tables" / f"{key}.npy"
 
 
 def _store(table: CoefficientTable, path: Path) -> None:
+    """Write atomically: the ``.json`` first, then the ``.npy`` whose presence marks the entry."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npy")
     os.close(fd)
-    table.save(tmp)
-    os.replace(tmp, path)
+    tmp_path = Path(tmp)
+    table.save(tmp_path)
+    os.replace(tmp_path.with_suffix(".json"), path.with_suffix(".json"))
+    os.replace(tmp_path, path)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -658,7 +670,7 @@ def _build(spec: WingSpec, options: BuildOptions) -> CoefficientTable:
     if options.use_cache and path.is_file():
         try:
             table = CoefficientTable.load(path, name=spec.name)
-        except (OSError, ValueError, KeyError):
+        except (OSError, ValueError, KeyError, TypeError):
             table = None  # a damaged cache file is rebuilt
         if table is not None:
             table.provenance.cache = "hit"

@@ -246,26 +246,21 @@ class CoefficientTable:
         return Path(path)
 
     def save(self, path: str | Path) -> None:
-        """Save to ``.npz`` (the cache format)."""
-        np.savez(
-            path,
-            coeffs=self._coeffs,
-            area_m2=self.area_m2,
-            chord_m=self.chord_m,
-            rho_kg_m3=self.rho_kg_m3,
-            provenance=self.provenance.to_json(),
-        )
+        """Save as ``path`` (``.npy``: the non-dimensional grid) and ``path`` with suffix
+        ``.json`` (area, chord, density, provenance): the cache format, quick to load."""
+        path = Path(path)
+        meta = {"area_m2": self.area_m2, "chord_m": self.chord_m, "rho_kg_m3": self.rho_kg_m3,
+                "provenance": json.loads(self.provenance.to_json())}
+        path.with_suffix(".json").write_text(json.dumps(meta))
+        with open(path, "wb") as stream:
+            np.save(stream, self._coeffs)
 
     @classmethod
     def load(cls, path: str | Path, name: str = "wing") -> CoefficientTable:
-        with np.load(path) as data:
-            return cls(
-                data["coeffs"][0],
-                data["coeffs"][1],
-                data["coeffs"][2],
-                float(data["area_m2"]),
-                float(data["chord_m"]),
-                Provenance.from_json(str(data["provenance"])),
-                name=name,
-                rho_kg_m3=float(data["rho_kg_m3"]),
-            )
+        """Read a table written by :meth:`save`."""
+        path = Path(path)
+        meta = json.loads(path.with_suffix(".json").read_text())
+        coeffs = np.load(path)
+        provenance = Provenance.from_json(json.dumps(meta["provenance"]))
+        return cls(coeffs[0], coeffs[1], coeffs[2], meta["area_m2"], meta["chord_m"], provenance,
+                   name=name, rho_kg_m3=meta["rho_kg_m3"])
