@@ -138,3 +138,15 @@ def test_random_initial_states_run_without_nan_or_exception(sims, planar) -> Non
         sim.reset(state)
         sim.run(0.5, u)
         assert np.all(np.isfinite(sim.state.vector())), f"{sim.model.name}: {state}"
+
+
+def test_sample_glider_planar_and_3d_agree(sims) -> None:
+    base = sims[SAMPLE_GLIDER.name]
+    runs = []
+    for planar in (False, True):
+        sim = Simulation(base.model, planar=planar, tables=base.tables)
+        sim.reset(sim.initial_state(speed_mps=7.0))
+        rec = sim.run(2.0, {"elevator_joint": 0.1}, recorder=Recorder(sim, element_loads=False))
+        runs.append(np.column_stack([rec.column("x"), rec.column("z"),
+                                     np.radians(rec.column("pitch_deg"))]))
+    np.testing.assert_allclose(runs[1], runs[0], atol=1e-3)

@@ -6,7 +6,7 @@ joint per ``SimJoint`` with ``T_ParentBodyToJoint = X_PJ`` and the child body fr
 joint frame (URDF's convention), and the root on a floating joint:
 
 - 3-D: a ``FreeJoint``. Generalised positions are ``(log R_WB, p_WB)``, velocities
-  ``(ω, v_WB_W)`` as DART defines them (see :mod:`wingstudio.dynamics.state`).
+  ``(w_WB_W, v_WB_W)``, both in world (see :class:`wingstudio.dynamics.simulation.State`).
 - planar: a ``PlanarJoint`` in the world's z-x plane (translation along z and x, rotation about
   +y). Positions ``(z, x, θ)``; θ about +y, so positive θ pitches the nose *down*.
 
