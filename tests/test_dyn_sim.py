@@ -316,3 +316,17 @@ def test_servo_pull_is_capped_at_the_joint_effort() -> None:
         sim.run(0.005, {"ElevatorHinge": 0.4})
         angle = sim.built.joints["ElevatorHinge"].getPosition(0)
         assert (angle > 0.3) is expected_fast
+
+
+def test_accelerations_without_stepping() -> None:
+    sim = Simulation(block(), aero=False)
+    sim.reset(sim.initial_state(speed_mps=3.0))
+    np.testing.assert_allclose(sim.accelerations(), [0, 0, 0, 0, 0, -GRAVITY_MPS2], atol=1e-12)
+    sim = Simulation(glider(), tables=glider_tables())
+    state = sim.initial_state(v_WB_W_mps=(7.0, 0.5, -1.0), rpy_rad=(0.1, -0.1, 0.2))
+    sim.reset(state)
+    a = sim.accelerations({"ElevatorHinge": 0.0})
+    sim.step()
+    dv = (sim.state.v - state.v) / sim.dt_s
+    np.testing.assert_allclose(a[:6], dv[:6], rtol=1e-6, atol=1e-6)   # the root, exactly
+    assert sim.time_s == pytest.approx(sim.dt_s)

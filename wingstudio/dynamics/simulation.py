@@ -617,6 +617,20 @@ class Simulation:
         if not float((v * v) @ self._inv_limit2) < 1.0:
             self._raise_divergence()
 
+    def accelerations(self, u: InputLike = None) -> np.ndarray:
+        """Generalised accelerations ``dv/dt`` (``velocity_names`` order) at the current state and
+        input, with every force applied as a step would, without stepping (for trim and
+        linearisation). DART evaluates joint springs (the servos) semi-implicitly, so a servoed
+        joint's entry includes its ``dt`` terms; contact impulses are not included."""
+        if u is not None:
+            self._apply_inputs(self._input_vector(u))
+        self._compute_loads()
+        for bn, F, T in self._wrenches:
+            bn.setExtForce(F, _ZERO3, True, True)
+            bn.setExtTorque(T, True)
+        self._skel.computeForwardDynamics()
+        return self._skel.getAccelerations()
+
     def _raise_divergence(self) -> None:
         t = self.time_s
         if not np.all(np.isfinite(self._skel.getVelocities())) or \
