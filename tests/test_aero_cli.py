@@ -1,0 +1,55 @@
+"""``wingstudio coeffs``: the printed report, the CSV and the plot, on Drake's and sample models."""
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from wingstudio.aero.cli import coeffs_main
+
+pytestmark = [pytest.mark.xfoil, pytest.mark.avl]
+
+ROOT = Path(__file__).parents[1]
+PLANE = ROOT / "tests" / "data" / "drake" / "Wingeron" / "Plane.URDF"
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("WINGSTUDIO_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "cli_cache"))
+
+
+def test_report_csv_and_plot_for_drake_plane(tmp_path, capsys):
+    out_csv, out_png = tmp_path / "c.csv", tmp_path / "c.png"
+    assert coeffs_main(str(PLANE), None, str(out_csv), str(out_png)) == 0
+    text = capsys.readouterr().out
+    assert text.count("wing '") == 4
+    for needle in ("Re 1.583e+05", "CL max", "stall warning:", "CL_alpha section", "CD0",
+                   "section: XFOIL 6.99", "finite wing: AVL optvl", "flat plate (analytic)"):
+        assert needle in text
+    rows = list(csv.DictReader(out_csv.read_text().splitlines()))
+    assert list(rows[0]) == ["wing", "alpha_deg", "CL", "CD", "CM", "cL", "cD", "cM"]
+    assert len(rows) == 4 * 721
+    alphas = sorted({float(r["alpha_deg"]) for r in rows})
+    assert alphas[0] == -180.0 and alphas[-1] == 180.0 and alphas[1] - alphas[0] == 0.5
+    assert out_png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_one_wing_of_the_sample_plane(tmp_path, capsys):
+    model = ROOT / "sample_models" / "plane" / "plane.urdf"
+    out_csv = tmp_path / "one.csv"
+    assert coeffs_main(str(model), "left_wing_force", str(out_csv), None) == 0
+    text = capsys.readouterr().out
+    assert text.count("wing '") == 1 and "NACA2412" in text
+    assert {r["wing"] for r in csv.DictReader(out_csv.read_text().splitlines())} == {
+        "left_wing_force"}
+
+
+def test_unknown_wing_is_exit_2_with_the_names(capsys):
+    assert coeffs_main(str(PLANE), "nope", None, None) == 2
+    err = capsys.readouterr().err
+    assert "no wing named 'nope'" in err and "LeftWing_force" in err
+
+
+def test_unreadable_model_is_exit_2(tmp_path, capsys):
+    assert coeffs_main(str(tmp_path / "missing.urdf"), None, None, None) == 2
+    assert "missing.urdf" in capsys.readouterr().err
