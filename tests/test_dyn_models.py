@@ -150,3 +150,29 @@ def test_sample_glider_planar_and_3d_agree(sims) -> None:
         runs.append(np.column_stack([rec.column("x"), rec.column("z"),
                                      np.radians(rec.column("pitch_deg"))]))
     np.testing.assert_allclose(runs[1], runs[0], atol=1e-3)
+
+
+def test_plane_loads_match_the_reference_force_functions(sims) -> None:
+    """Five bodies, the rudder's wing frame turned 90° by its joint: the simulator's inline loads
+    against ``forces.wing_load`` evaluated from DART's poses and velocities."""
+    from wingstudio.dynamics.forces import wing_load
+
+    sim = sims[PLANE_URDF.name]
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        state, u = random_condition(sim, rng)
+        sim.reset(state)
+        sim.step(u)
+        loads = sim.element_loads()
+        X = sim.poses()
+        vel = sim.velocities()
+        for w in sim.model.wings:
+            X_WW = X[w.body] @ w.X_BW
+            w_W, v_W = vel[w.body]
+            v_WoW = v_W + np.cross(w_W, X_WW[:3, 3] - X[w.body][:3, 3])
+            ref = wing_load(X_WW[:3, :3], v_WoW, sim.tables[w.element.name])
+            scale = np.linalg.norm(ref.force_F) + 1e-12
+            np.testing.assert_allclose(loads[w.element.name].force_W, ref.force_F,
+                                       atol=1e-9 * scale)
+            np.testing.assert_allclose(loads[w.element.name].moment_W, ref.moment_F,
+                                       atol=1e-9 * (np.linalg.norm(ref.moment_F) + 1e-12))

@@ -178,13 +178,17 @@ def test_newton_total_force_is_mass_times_com_acceleration() -> None:
     np.testing.assert_allclose(a_cm, total / 0.08 + G_W, rtol=2e-3, atol=2e-3)
 
 
-def test_wind_is_the_same_as_moving_through_still_air() -> None:
-    model = winged_block()
-    still = Simulation(model, tables={"W": flat_plate(0.2)})
-    windy = Simulation(winged_block(), tables={"W": flat_plate(0.2)}, wind_W_mps=(-10.0, 0, 2.0))
-    a_still, _ = accelerations(still, still.initial_state(v_WB_W_mps=(10.0, 0.0, -2.0)))
-    a_windy, _ = accelerations(windy, windy.initial_state())
+@pytest.mark.parametrize("rpy", [(0.0, 0.0, 0.0), (0.4, -0.2, 1.3)])
+def test_wind_is_the_same_as_moving_through_still_air(rpy) -> None:
+    still = Simulation(winged_block((0.1, 0.2, 0.0)), tables={"W": flat_plate(0.2)})
+    windy = Simulation(winged_block((0.1, 0.2, 0.0)), tables={"W": flat_plate(0.2)},
+                       wind_W_mps=(-10.0, 0, 2.0))
+    a_still, w_still = accelerations(still, still.initial_state(v_WB_W_mps=(10.0, 0.0, -2.0),
+                                                                rpy_rad=rpy))
+    a_windy, w_windy = accelerations(windy, windy.initial_state(rpy_rad=rpy))
     np.testing.assert_allclose(a_windy, a_still, atol=1e-9)
+    np.testing.assert_allclose(w_windy, w_still, atol=1e-9)
+    assert np.linalg.norm(a_still - G_W) > 0.5               # the wing does load the block
 
 
 def test_planar_and_3d_agree_for_a_symmetric_glider() -> None:
