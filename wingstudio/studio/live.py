@@ -111,8 +111,8 @@ def input_sliders(model: SimModel) -> list[Slider]:
         angle = c.kind == "control_surface" or (
             c.kind == "joint" and c.target in joints and joints[c.target].type != "prismatic")
         if angle:
-            lower = math.degrees(lower) if math.isfinite(lower) else -180.0
-            upper = math.degrees(upper) if math.isfinite(upper) else 180.0
+            lower = math.ceil(10 * math.degrees(lower)) / 10 if math.isfinite(lower) else -180.0
+            upper = math.floor(10 * math.degrees(upper)) / 10 if math.isfinite(upper) else 180.0
             out.append(Slider(c.name, f"{c.name} (deg)", lower, upper, 0.5, math.pi / 180.0))
             continue
         lower = lower if math.isfinite(lower) else -1.0
@@ -348,12 +348,11 @@ class LiveScene:
                 np.array(TRAIL_RGB, np.uint8), segments.shape).copy()
 
     def _follow(self, target_W: np.ndarray) -> None:
+        """Translate each tab's camera so that it looks at ``target_W`` from where it did (a
+        position change moves viser's look-at point with it, so orbiting still works)."""
         for client in self.server.get_clients().values():
             camera = client.camera
-            offset = camera.position - camera.look_at
-            with client.atomic():
-                camera.look_at = target_W
-                camera.position = target_W + offset
+            camera.position = target_W + (camera.position - camera.look_at)
 
 
 class LivePanel:
