@@ -161,7 +161,7 @@ def test_fit_box_encloses_the_mesh_and_place_on_mesh_puts_the_face_on_it(
     commands.place_on_mesh(session, Selection.collision(link, small), hit, view.X_WL)
     placed = session.doc.link(link).collisions[small]
     centre_W = X_WL[:3, :3] @ np.asarray(placed.origin.xyz) + X_WL[:3, 3]
-    np.testing.assert_allclose(centre_W, hit.point_W - np.array([0.0, 0.0, 0.01]), atol=1e-9)
+    np.testing.assert_allclose(centre_W, hit.point_W - np.array([0.0, 0.0, 0.01]), atol=1e-6)
 
 
 def test_summary_names_exactly_the_edits(plane: Path) -> None:

@@ -15,6 +15,8 @@ or from the command line: ``wingstudio serve plane.urdf --port 8080``.
 from __future__ import annotations
 
 import os
+import signal
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -147,7 +149,7 @@ class Studio:
             self._tree.value = selection.key if selection is not None else NONE
             self.view.draw(self.session.doc, selection)
             self.inspector.show(selection)
-            self.gizmo.attach(selection, self.view.X_WL)
+            self.gizmo.attach(None if self.placing else selection, self.view.X_WL)
             if selection is not None and selection.kind == "force_element":
                 self.coefficients.show(selection.name)
 
@@ -212,10 +214,16 @@ class Studio:
         if not self.placing and self.selection is None:
             self.notify("Place on mesh", "select a collision or force element first", event.client)
             return
-        self.placing = not self.placing
-        self._place.label = "Cancel placing" if self.placing else "Place on mesh"
+        self._set_placing(not self.placing)
         if self.placing:
             self.notify("Place on mesh", "click a point of the model's surface", event.client)
+
+    def _set_placing(self, placing: bool) -> None:
+        """While placing, the gizmo is hidden so that a click reaches the mesh under it."""
+        with self.session.lock:
+            self.placing = placing
+            self._place.label = "Cancel placing" if placing else "Place on mesh"
+            self.gizmo.attach(None if placing else self.selection, self.view.X_WL)
 
     def _scene_clicked(self, event: viser.SceneClickEvent) -> None:
         if not self.placing or self.selection is None:
@@ -224,8 +232,7 @@ class Studio:
         if hit is None:
             self.notify("Place on mesh", "the click missed the model; try again", event.client)
             return
-        self.placing = False
-        self._place.label = "Place on mesh"
+        self._set_placing(False)
         try:
             commands.place_on_mesh(self.session, self.selection, hit, self.view.X_WL)
         except ModelError as err:
@@ -268,7 +275,7 @@ class Studio:
         self.inspector.refresh()
         self._tree.options = self._tree_options()
         self._tree.value = self.selection.key if self.selection is not None else NONE
-        if not (change.merge_key or "").startswith("gizmo"):
+        if not self.placing and not (change.merge_key or "").startswith("gizmo"):
             self.gizmo.attach(self.selection, self.view.X_WL)
         self._model_md.content = self._model_text()
         self._refresh_document_panel()
@@ -357,4 +364,10 @@ def serve(model: str | os.PathLike[str] | None = None, host: str = "127.0.0.1", 
           allow_outside: bool = False) -> None:
     """Start the studio on ``model`` and serve until interrupted (the ``serve`` command)."""
     studio = Studio.open(Path(model or DEFAULT_MODEL), host=host, port=port, allow_outside=allow_outside)
-    studio.server.sleep_forever()
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(0))
+    try:
+        studio.server.sleep_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        studio.stop()

@@ -18,6 +18,7 @@ import concurrent.futures
 import dataclasses
 import io
 import multiprocessing
+import os
 import threading
 import time
 from pathlib import Path
@@ -82,11 +83,28 @@ def build_curves(inputs: WingInputs, cache_dir: Path | None) -> Curves:
         return Curves(inputs, _blank_image(), True, (), "", {}, time.perf_counter() - start,
                       f"{type(err).__name__}: {err}")
     provenance = table.provenance
-    warnings = tuple(str(w) for w in _field(provenance, "warnings", ()))
-    approximate = bool(_field(provenance, "approximate", False))
+    warnings = tuple(str(w) for w in provenance.warnings)
+    approximate = bool(provenance.approximate)
     image = _plot(table, inputs, approximate, warnings)
     return Curves(inputs, image, approximate, warnings, _stages_text(provenance),
                   _files(provenance), time.perf_counter() - start)
+
+
+def _worker_pool() -> concurrent.futures.ProcessPoolExecutor:
+    """One spawned worker process that exits when the studio's process is gone (even killed)."""
+    return concurrent.futures.ProcessPoolExecutor(
+        max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+        initializer=_exit_with_parent, initargs=(os.getpid(),),
+    )
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(0.5)
+        os._exit(0)
+
+    threading.Thread(target=watch, daemon=True).start()
 
 
 class CoefficientPanel:
@@ -104,9 +122,7 @@ class CoefficientPanel:
         self._lock = threading.RLock()
         self._closed = False
         self._debouncer = Debouncer(debounce_s)
-        self._pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=1, mp_context=multiprocessing.get_context("spawn")
-        )
+        self._pool = _worker_pool()
         with gui.add_folder("Coefficients"):
             self._wing = gui.add_dropdown("wing", (NONE,), initial_value=NONE)
             self._wing.on_update(lambda _: self._display())
@@ -180,9 +196,7 @@ class CoefficientPanel:
             except Exception as err:  # a crashed worker is shown, then replaced
                 curves = Curves(inputs, _blank_image(), True, (), "", {}, 0.0,
                                 f"worker failed: {type(err).__name__}: {err}")
-                self._pool = concurrent.futures.ProcessPoolExecutor(
-                    max_workers=1, mp_context=multiprocessing.get_context("spawn")
-                )
+                self._pool = _worker_pool()
             self._curves[inputs] = curves
             self.generation += 1
             self._display()
@@ -235,22 +249,34 @@ def _notes_text(curves: Curves) -> str:
     return "  \n".join(lines)
 
 
-def _field(obj: Any, name: str, default: Any) -> Any:
-    if isinstance(obj, dict):
-        return obj.get(name, default)
-    return getattr(obj, name, default)
-
-
 def _stages_text(provenance: Any) -> str:
-    stages = _field(provenance, "stages", ())
-    if isinstance(stages, dict):
-        return "stages: " + ", ".join(f"{k}: {v}" for k, v in stages.items())
-    return "stages: " + ", ".join(str(s) for s in stages) if stages else ""
+    """One line per stage (program, version, time, fallback) and the headline figures."""
+    lines = []
+    for stage in provenance.stages:
+        version = f" {stage.version}" if stage.version else ""
+        fallback = " — **fallback**" if stage.approximate else ""
+        detail = f": {stage.detail}" if stage.detail else ""
+        lines.append(f"{stage.name}: {stage.program}{version}, {stage.elapsed_s:.2f} s"
+                     f"{fallback}{detail}")
+    figures = {k: v for k, v in provenance.figures.items() if v is not None}
+    if figures:
+        lines.append(", ".join(
+            f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in figures.items()
+        ))
+    return "  \n".join(lines)
 
 
-def _files(provenance: Any) -> dict[str, str]:
-    files = _field(provenance, "files", {})
-    return {str(k): str(v) for k, v in dict(files).items()}
+def _files(provenance: Any, limit_chars: int = 200_000) -> dict[str, str]:
+    """The last run's XFOIL/AVL input and output files, by name."""
+    if not provenance.files:
+        return {}
+    folder = Path(provenance.files)
+    out: dict[str, str] = {}
+    for path in sorted(p for p in folder.rglob("*") if p.is_file()):
+        if sum(map(len, out.values())) > limit_chars:
+            break
+        out[str(path.relative_to(folder))] = path.read_text(encoding="utf-8", errors="replace")
+    return out
 
 
 def _blank_image() -> np.ndarray:

@@ -22,7 +22,7 @@ import trimesh
 from wingstudio.model import ModelError
 from wingstudio.model.views import Collision, Geometry, Link, Origin, Thrust, Wing
 
-from .kinematics import mirror_origin
+from .kinematics import mirror_origin, tidy
 from .meshes import Hit, fit_box
 from .selection import Selection
 from .session import EditSession
@@ -127,7 +127,8 @@ def place_on_mesh(session: EditSession, selection: Selection, hit: Hit,
     """Move the selected origin to a picked point of a mesh, keeping its rotation.
 
     A collision box is placed with the face turned toward the picked surface on the point (the
-    box sits inside the mesh); any other element puts its origin on the point.
+    box sits inside the mesh); any other element puts its origin on the point. A click is far
+    coarser than a micrometre, so the position is rounded to one.
     """
     target = selection.resolve(session.doc)
     if target is None or isinstance(target, Link):
@@ -141,8 +142,7 @@ def place_on_mesh(session: EditSession, selection: Selection, hit: Hit,
         n_B = R_LB.T @ n_L
         half = np.asarray(target.geometry.size) / 2
         p_L = p_L - R_LB @ (np.sign(n_B) * half * (np.abs(n_B) == np.abs(n_B).max()))
-    origin = Origin(tuple(float(v) for v in p_L), target.origin.rpy)  # type: ignore[arg-type]
-    set_origin(session, selection, origin)
+    set_origin(session, selection, Origin(tidy(p_L, digits=6), target.origin.rpy))
 
 
 def fit_box_to_link(session: EditSession, link: str, meshes_L: Sequence[trimesh.Trimesh]) -> int:

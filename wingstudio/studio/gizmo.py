@@ -23,6 +23,7 @@ from wingstudio.model import ModelError
 from wingstudio.model.views import Collision, Link, Origin
 
 from . import commands
+from .kinematics import tidy
 from .selection import Selection
 from .session import EditSession
 
@@ -89,7 +90,7 @@ class SelectionGizmo:
         if self.snap_m > 0:
             xyz = np.round(xyz / self.snap_m) * self.snap_m
         rpy = Origin.from_matrix(X_PG).rpy if self._rotates else target.origin.rpy
-        origin = Origin(tuple(float(v) for v in xyz), rpy)  # type: ignore[arg-type]
+        origin = Origin(tidy(xyz), tidy(rpy) if self._rotates else rpy)
         commands.set_origin(self.session, self.selection, origin, merge_key or None)
 
     def _dragged(self, event: viser.TransformControlsEvent) -> None:
@@ -104,3 +105,4 @@ class SelectionGizmo:
         if self._handle is not None:
             self._handle.remove()
             self._handle = None
+

@@ -49,3 +49,8 @@ def mirror_origin(origin: Origin) -> Origin:
     x, y, z = origin.xyz
     roll, pitch, yaw = origin.rpy
     return Origin((x, -y, z), (-roll, pitch, -yaw))
+
+
+def tidy(values: Sequence[float] | np.ndarray, digits: int = 9) -> tuple[float, float, float]:
+    """Round a 3-vector (m or rad) so frame round-off such as ``-2.9e-33`` stays out of the file."""
+    return tuple(float(round(float(v), digits)) + 0.0 for v in values)  # type: ignore[return-value]

@@ -1,0 +1,168 @@
+"""Fixtures for the studio's end-to-end tests: a real server process and headless Chromium.
+
+The server is ``wingstudio serve`` in a subprocess on a free port of 127.0.0.1, on a copy of the
+model in a temporary folder. Chromium renders with software WebGL; screenshots of each step go
+to ``test-artifacts/studio/``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+ARTIFACTS = ROOT / "test-artifacts" / "studio"
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic",
+]
+VIEWPORT = (1400, 900)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@dataclass
+class Server:
+    """``wingstudio serve MODEL`` in its own process group (so its worker goes with it)."""
+
+    model: Path
+    port: int = field(default_factory=free_port)
+    process: subprocess.Popen | None = None
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    def start(self) -> Server:
+        log = open(self.model.parent / f"server-{self.port}.log", "ab")  # noqa: SIM115
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "wingstudio.cli", "serve", str(self.model),
+             "--port", str(self.port)],
+            stdout=log, stderr=subprocess.STDOUT, start_new_session=True, cwd=ROOT,
+            env={**os.environ, "WINGSTUDIO_CACHE_DIR": str(self.model.parent / "cache")},
+        )
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            assert self.process.poll() is None, (self.model.parent / f"server-{self.port}.log")
+            try:
+                urllib.request.urlopen(self.url, timeout=1).close()
+                return self
+            except OSError:
+                time.sleep(0.2)
+        raise TimeoutError(f"studio did not start on {self.url}")
+
+    def kill(self) -> None:
+        """SIGKILL, as a crash would: no clean-up runs."""
+        assert self.process is not None
+        os.killpg(self.process.pid, signal.SIGKILL)
+        self.process.wait(timeout=10)
+
+    def stop(self) -> None:
+        if self.process is not None and self.process.poll() is None:
+            os.killpg(self.process.pid, signal.SIGTERM)
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.process.pid, signal.SIGKILL)
+                self.process.wait(timeout=10)
+
+
+@dataclass
+class Camera:
+    """The initial camera the page is opened with, to find scene points on the screen."""
+
+    position: np.ndarray
+    look_at: np.ndarray
+    fov_rad: float = math.radians(75.0)
+
+    def query(self) -> str:
+        p, t = self.position, self.look_at
+        return (f"?initialCameraPosition={p[0]:.6f},{p[1]:.6f},{p[2]:.6f}"
+                f"&initialCameraLookAt={t[0]:.6f},{t[1]:.6f},{t[2]:.6f}")
+
+    def project(self, p_W: np.ndarray) -> tuple[float, float]:
+        """Pixel of a world point (z up), for a perspective camera with a vertical ``fov``."""
+        width, height = VIEWPORT
+        f = self.look_at - self.position
+        f = f / np.linalg.norm(f)
+        r = np.cross(f, [0.0, 0.0, 1.0])
+        r = r / np.linalg.norm(r)
+        u = np.cross(r, f)
+        d = np.asarray(p_W, dtype=float) - self.position
+        k = (height / 2) / math.tan(self.fov_rad / 2)
+        return width / 2 + float(d @ r) / float(d @ f) * k, height / 2 - float(d @ u) / float(d @ f) * k
+
+
+@pytest.fixture
+def model_copy(tmp_path: Path):
+    """Copy a model's folder into the test's temporary folder; returns the copied file."""
+
+    def copy(model: Path) -> Path:
+        target = tmp_path / model.parent.name
+        shutil.copytree(model.parent, target)
+        return target / model.name
+
+    return copy
+
+
+@pytest.fixture
+def start_server() -> Iterator:
+    servers: list[Server] = []
+
+    def start(model: Path) -> Server:
+        server = Server(model).start()
+        servers.append(server)
+        return server
+
+    yield start
+    for server in servers:
+        server.stop()
+
+
+@pytest.fixture(scope="session")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        profile = tempfile.mkdtemp(prefix="studio-chromium-")
+        context = p.chromium.launch_persistent_context(
+            profile, executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS,
+            viewport={"width": VIEWPORT[0], "height": VIEWPORT[1]}, accept_downloads=True,
+        )
+        yield context
+        context.close()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+@pytest.fixture
+def shot(request):
+    """``shot(page, "01-name")`` saves a screenshot under test-artifacts/studio/<test>/."""
+    folder = ARTIFACTS / request.node.name
+    shutil.rmtree(folder, ignore_errors=True)
+    folder.mkdir(parents=True)
+
+    def take(page, name: str) -> Path:
+        path = folder / f"{name}.png"
+        page.screenshot(path=str(path))
+        return path
+
+    return take

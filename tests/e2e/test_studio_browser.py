@@ -1,0 +1,291 @@
+"""The studio in headless Chromium: a user's path from opening the plane to exporting it.
+
+Each test starts ``wingstudio serve`` on a copy of a model and drives the page like a user:
+clicks in the 3-D view, drags the gizmo, types into fields, presses buttons. What the server's
+document holds is read back from its autosave file and, at the end, from the exported URDF.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+import viser
+
+from wingstudio.model import Document, Geometry
+from wingstudio.studio.meshes import MeshLibrary
+from wingstudio.studio.scene import SceneView
+
+from .conftest import ROOT, Camera, free_port
+
+pytestmark = pytest.mark.browser
+
+SAMPLE_PLANE = ROOT / "sample_models" / "plane" / "plane.urdf"
+DRAKE_PLANE = ROOT / "tests" / "data" / "drake" / "Wingeron" / "Plane.URDF"
+WING = "left_wing_force"
+
+
+def wait_until(condition: Callable[[], object], timeout_s: float = 30.0, what: str = "") -> object:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what or condition}")
+
+
+def server_doc(model: Path) -> Document:
+    """The server's document as its autosave holds it (written after every change)."""
+    autosave = model.with_name(f"{model.stem}.autosave{model.suffix}")
+    return Document.from_string(autosave.read_text(), base_dir=model.parent, path=model)
+
+
+def scene_geometry(model: Path) -> tuple[dict[str, np.ndarray], float]:
+    """Link poses and the model scale exactly as the studio computes them."""
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        view = SceneView(server.scene, MeshLibrary(), lambda sel, client: None)
+        view.draw(Document.load(model), None)
+        return view.X_WL, view.scale_m or 1.0
+    finally:
+        server.stop()
+
+
+def open_studio(browser, url: str):
+    page = browser.new_page()
+    page.goto(url)
+    page.get_by_text("Convention").wait_for(timeout=60_000)
+    time.sleep(2.0)  # first frames with software WebGL
+    return page
+
+
+def row_inputs(page, label: str):
+    """The inputs on the row of ``label`` (text and vector fields have no label link)."""
+    row = page.locator("div").filter(has=page.get_by_text(label, exact=True))
+    return row.filter(has=page.locator("input")).last.locator("input")
+
+
+def coefficient_status(page) -> str:
+    return page.locator("p", has_text=re.compile(r"regenerating|built in")).first.inner_text()
+
+
+def table_number(page) -> int:
+    match = re.search(r"table (\d+)", coefficient_status(page))
+    return int(match.group(1)) if match else -1
+
+
+def test_user_path_select_move_regenerate_box_undo_export(
+    browser, model_copy, start_server, shot
+) -> None:
+    model = model_copy(SAMPLE_PLANE)
+    opened = Document.load(model)
+    X_WL, scale_m = scene_geometry(model)
+    wing = opened.force_element(WING)
+    X_WW = X_WL[wing.parent] @ wing.origin.matrix()
+    p_origin_W = X_WW[:3, 3]
+    camera = Camera(position=p_origin_W + [0.05, 0.0, 0.9], look_at=p_origin_W)
+    server = start_server(model)
+    page = open_studio(browser, server.url + camera.query())
+    shot(page, "01-opened")
+
+    # The wing plate lies inside its collision box: hide collisions, then click the plate.
+    page.get_by_label("collisions").uncheck()
+    time.sleep(0.5)
+    plate_W = X_WW[:3, 3] + X_WW[:3, :3] @ [-0.25 * wing.chord_m, 0.0, 0.0]
+    page.mouse.click(*camera.project(plate_W))
+    page.get_by_text(f"wing {WING}").wait_for(timeout=10_000)
+    assert page.get_by_label("element").input_value() == f"force element {WING}"
+    time.sleep(1.0)
+    shot(page, "02-wing-selected")
+
+    # Wait for the first table of the selected wing, then drag the gizmo's x arrow.
+    wait_until(lambda: "built in" in coefficient_status(page), 120, "first table")
+    tables_before_move = table_number(page)
+    gizmo_scale = 0.25 * scale_m
+    grab = camera.project(p_origin_W + [0.45 * gizmo_scale, 0.0, 0.0])
+    ahead = camera.project(p_origin_W + [0.45 * gizmo_scale + 0.05, 0.0, 0.0])
+    direction = np.subtract(ahead, grab) / np.linalg.norm(np.subtract(ahead, grab))
+    page.mouse.move(*grab)
+    page.mouse.down()
+    for step in range(1, 11):
+        page.mouse.move(*(np.asarray(grab) + direction * 4 * step))
+        time.sleep(0.05)
+    page.mouse.up()
+    moved = wait_until(
+        lambda: server_doc(model).force_element(WING).origin
+        if server_doc(model).force_element(WING).origin != wing.origin else None,
+        10, "the gizmo to move the wing",
+    )
+    assert moved.xyz[0] > wing.origin.xyz[0] + 1e-3, moved
+    assert moved.xyz[1:] == pytest.approx(wing.origin.xyz[1:], abs=1e-9)
+    assert moved.rpy == wing.origin.rpy
+    x_text = f"{moved.xyz[0]:.4g}"
+    page.get_by_text(re.compile(rf"origin \({re.escape(x_text)}, ")).wait_for(timeout=10_000)
+    assert float(row_inputs(page, "origin xyz (m)").first.input_value()) == pytest.approx(
+        moved.xyz[0], abs=1e-3)
+    time.sleep(1.0)
+    assert table_number(page) == tables_before_move, "a pure move must not rebuild the table"
+    shot(page, "03-moved-by-gizmo")
+
+    # Change the chord: the curves regenerate.
+    chord = page.get_by_label("chord (m)")
+    chord.fill("0.2")
+    chord.press("Tab")
+    page.get_by_text(re.compile(r"chord 0\.2 m")).wait_for(timeout=20_000)
+    wait_until(lambda: table_number(page) > tables_before_move
+               and "built in" in coefficient_status(page), 120, "the regenerated table")
+    assert server_doc(model).force_element(WING).chord_m == 0.2
+    shot(page, "04-chord-regenerated")
+
+    # An invalid chord is refused with a message; the document keeps 0.2.
+    chord.fill("-1")
+    chord.press("Tab")
+    page.get_by_text("Refused").first.wait_for(timeout=10_000)
+    assert server_doc(model).force_element(WING).chord_m == 0.2
+    wait_until(lambda: chord.input_value() == "0.2", 10, "the field to return to 0.2")
+    shot(page, "05-refused")
+
+    # Add a collision box (to the wing's link), then undo and redo it.
+    page.get_by_role("button", name="Add collision box").click()
+    page.get_by_text(f"collision 1 of link {wing.parent}").wait_for(timeout=10_000)
+    assert len(server_doc(model).link(wing.parent).collisions) == 2
+    page.get_by_label("collisions").check()
+    time.sleep(1.0)
+    shot(page, "06-box-added")
+    page.get_by_role("button", name="Undo").click()
+    wait_until(lambda: len(server_doc(model).link(wing.parent).collisions) == 1, 10, "undo")
+    page.get_by_text(re.compile(r"redo: add collision box")).wait_for(timeout=10_000)
+    time.sleep(0.5)
+    shot(page, "07-undone")
+    page.get_by_role("button", name="Redo").click()
+    wait_until(lambda: len(server_doc(model).link(wing.parent).collisions) == 2, 10, "redo")
+    time.sleep(0.5)
+    shot(page, "08-redone")
+
+    # Export under a new name: summary, download, and a file with exactly these edits.
+    name = row_inputs(page, "export as (file name)").first
+    name.fill("plane_edited.urdf")
+    time.sleep(0.3)
+    page.get_by_role("button", name="Export URDF").click()
+    page.get_by_text("Exported").wait_for(timeout=10_000)
+    page.get_by_text(f"force element {WING}: chord_m 0.18 → 0.2").wait_for()
+    time.sleep(1.0)
+    shot(page, "09-exported")
+    exported_path = model.with_name("plane_edited.urdf")
+    exported = Document.load(exported_path)
+    box = exported.link(wing.parent).collisions[1]
+    expected = Document.load(model)
+    expected.update_force_element(WING, origin=moved, chord_m=0.2)
+    expected.add_collision(wing.parent, Geometry.box(box.geometry.size), box.origin)
+    assert exported.to_string() == expected.to_string()
+    assert Document.load(model).to_string() == opened.to_string(), "the model file is untouched"
+    page.close()
+
+
+def test_place_a_box_on_the_mesh_by_clicking_it(browser, model_copy, start_server, shot) -> None:
+    model = model_copy(SAMPLE_PLANE)
+    X_WL, scale_m = scene_geometry(model)
+    fuselage = Document.load(model).links[0]
+    target_W = X_WL[fuselage.name][:3, 3] + [0.05, 0.0, 0.0]
+    camera = Camera(position=target_W + [0.02, 0.0, 0.6], look_at=target_W)
+    server = start_server(model)
+    page = open_studio(browser, server.url + camera.query())
+    page.get_by_label("element").click()
+    page.get_by_role("option", name=f"link {fuselage.name}", exact=True).click()
+    page.get_by_role("button", name="Add collision box").click()
+    page.get_by_text(f"collision 1 of link {fuselage.name}").wait_for(timeout=10_000)
+    before = server_doc(model).link(fuselage.name).collisions[1].origin
+    page.get_by_role("button", name="Place on mesh").click()
+    page.get_by_role("button", name="Cancel placing").wait_for(timeout=5_000)
+    page.get_by_label("collisions").uncheck()
+    page.mouse.click(*camera.project(target_W))
+    placed = wait_until(
+        lambda: server_doc(model).link(fuselage.name).collisions[1].origin
+        if server_doc(model).link(fuselage.name).collisions[1].origin != before else None,
+        10, "the box to be placed",
+    )
+    size = server_doc(model).link(fuselage.name).collisions[1].geometry.size
+    assert placed.xyz[0] == pytest.approx(0.05, abs=0.01)
+    assert placed.xyz[1] == pytest.approx(0.0, abs=0.01)
+    top_z = placed.xyz[2] + size[2] / 2
+    assert 0.01 < top_z < 0.2, "the box's top face is on the fuselage's upper surface"
+    page.get_by_label("collisions").check()
+    time.sleep(1.0)
+    shot(page, "placed-on-mesh")
+    page.close()
+
+
+def test_drake_plane_missing_mesh_is_a_visible_warning(
+    browser, model_copy, start_server, shot
+) -> None:
+    model = model_copy(DRAKE_PLANE)
+    server = start_server(model)
+    page = open_studio(browser, server.url)
+    page.get_by_text("warning: link 'Fuselage' visual 0").wait_for(timeout=10_000)
+    assert page.get_by_text(re.compile("PlaneFuselage.obj")).count() >= 2  # notification + panel
+    path = shot(page, "drake-plane")
+    import matplotlib.image
+
+    pixels = matplotlib.image.imread(path)[:, :900, :3]
+    assert (pixels < 0.9).mean() > 0.02, "the rest of the plane is drawn"
+    for wing in ("LeftWing_force", "RightWing_force", "Elevator_force", "Rudder_force"):
+        page.get_by_label("element").click()
+        page.get_by_role("option", name=f"force element {wing}", exact=True).click()
+        page.get_by_text(f"wing {wing}").wait_for(timeout=5_000)
+    page.close()
+
+
+def test_two_tabs_edit_one_document(browser, model_copy, start_server, shot) -> None:
+    model = model_copy(SAMPLE_PLANE)
+    server = start_server(model)
+    first = open_studio(browser, server.url)
+    second = open_studio(browser, server.url)
+    first.get_by_label("element").click()
+    first.get_by_role("option", name=f"force element {WING}", exact=True).click()
+    first.get_by_text(f"wing {WING}").wait_for(timeout=10_000)
+    second.get_by_text(f"wing {WING}").wait_for(timeout=10_000)
+    span = first.get_by_label("span (m)")
+    span.fill("0.45")
+    span.press("Tab")
+    wait_until(lambda: second.get_by_label("span (m)").input_value() == "0.45", 10, "tab two")
+    second.get_by_text("undo: edit left_wing_force span_m").wait_for(timeout=10_000)
+    second.get_by_role("button", name="Undo").click()
+    wait_until(lambda: first.get_by_label("span (m)").input_value() == "0.4", 10, "undo in tab one")
+    assert server_doc(model).force_element(WING).span_m == 0.4
+    shot(first, "tab-one")
+    shot(second, "tab-two")
+    first.close()
+    second.close()
+
+
+def test_killed_server_gives_the_edit_back_from_the_autosave(
+    browser, model_copy, start_server, shot
+) -> None:
+    model = model_copy(SAMPLE_PLANE)
+    server = start_server(model)
+    page = open_studio(browser, server.url)
+    page.get_by_label("element").click()
+    page.get_by_role("option", name=f"force element {WING}", exact=True).click()
+    chord = page.get_by_label("chord (m)")
+    chord.fill("0.21")
+    chord.press("Tab")
+    wait_until(lambda: server_doc(model).force_element(WING).chord_m == 0.21, 10, "autosave")
+    page.close()
+    server.kill()
+    assert Document.load(model).force_element(WING).chord_m == 0.18, "the model is untouched"
+
+    restarted = start_server(model)
+    page = open_studio(browser, restarted.url)
+    page.get_by_text("Unsaved edits found").wait_for(timeout=10_000)
+    shot(page, "autosave-offered")
+    page.get_by_role("button", name="Restore autosave").click()
+    page.get_by_label("element").click()
+    page.get_by_role("option", name=f"force element {WING}", exact=True).click()
+    wait_until(lambda: page.get_by_label("chord (m)").input_value() == "0.21", 10, "restored")
+    shot(page, "autosave-restored")
+    page.close()
