@@ -328,9 +328,18 @@ def test_accelerations_without_stepping() -> None:
     np.testing.assert_allclose(sim.accelerations(), [0, 0, 0, 0, 0, -GRAVITY_MPS2], atol=1e-12)
     sim = Simulation(glider(), tables=glider_tables())
     state = sim.initial_state(v_WB_W_mps=(7.0, 0.5, -1.0), rpy_rad=(0.1, -0.1, 0.2))
-    sim.reset(state)
-    a = sim.accelerations({"ElevatorHinge": 0.0})
+    a = sim.accelerations(state, {"ElevatorHinge": 0.0})
     sim.step()
     dv = (sim.state.v - state.v) / sim.dt_s
     np.testing.assert_allclose(a[:6], dv[:6], rtol=1e-6, atol=1e-6)   # the root, exactly
     assert sim.time_s == pytest.approx(sim.dt_s)
+
+
+def test_input_limits_and_set_input() -> None:
+    sim = Simulation(winged_block(thrust_axis=(1, 0, 0)), tables={"W": const_table()})
+    lower, upper = sim.input_limits()
+    assert lower.tolist() == [0.0] and upper.tolist() == [10.0]
+    sim.set_input([25.0])
+    assert sim.input.tolist() == [10.0] and sim.time_s == 0.0
+    torque = Simulation(glider(), tables=glider_tables(), servo=ServoConfig(mode="torque"))
+    assert torque.input_limits()[1].tolist() == [100.0]        # the hinge's effort, N·m

@@ -384,6 +384,15 @@ class Simulation:
         """The current input, clamped to each channel's limits."""
         return self._u.copy()
 
+    def input_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` of every input, as applied: the channels' limits, or ±effort for a
+        torque-driven joint (copies, in ``input_names`` order)."""
+        return self._lower.copy(), self._upper.copy()
+
+    def set_input(self, u: InputLike) -> None:
+        """Apply ``u`` (clamped) without stepping: what :meth:`step` would hold next."""
+        self._apply_inputs(self._input_vector(u))
+
     def _apply_inputs(self, u: np.ndarray, force: bool = False) -> None:
         """Clamp and apply ``u``: servo targets or joint torques, control-surface panel poses,
         thrust. DART keeps joint forces and external forces between steps (``step(False)``), so
@@ -617,11 +626,14 @@ class Simulation:
         if not float((v * v) @ self._inv_limit2) < 1.0:
             self._raise_divergence()
 
-    def accelerations(self, u: InputLike = None) -> np.ndarray:
-        """Generalised accelerations ``dv/dt`` (``velocity_names`` order) at the current state and
-        input, with every force applied as a step would, without stepping (for trim and
-        linearisation). DART evaluates joint springs (the servos) semi-implicitly, so a servoed
+    def accelerations(self, state: State | None = None, u: InputLike = None) -> np.ndarray:
+        """Generalised accelerations ``dv/dt`` (``velocity_names`` order) at ``state`` (which the
+        simulation is put in; default the current state) and input ``u`` (default the current
+        one), with every force applied as a step would, without stepping: for trim and
+        linearisation. DART evaluates joint springs (the servos) semi-implicitly, so a servoed
         joint's entry includes its ``dt`` terms; contact impulses are not included."""
+        if state is not None:
+            self.set_state(state)
         if u is not None:
             self._apply_inputs(self._input_vector(u))
         self._compute_loads()
