@@ -67,3 +67,10 @@ def test_camber_line_gives_the_thin_airfoil_zero_lift_angle():
 def test_bad_geometry_is_a_clear_error():
     with pytest.raises(AvlError, match="chord and span > 0"):
         run_avl(0.0, 1.0, 10.0)
+
+
+def test_a_long_camber_line_is_resampled_for_avl():
+    # AVL stops the whole process for an AFILE of more than 300 points
+    result = run_avl(0.2, 1.6, 10.0, camber_line("4412", 401))
+    assert len(result.files["c.dat"].splitlines()) <= 300
+    assert result.alpha0_deg == pytest.approx(-4.15, abs=0.2)  # thin-airfoil theory: −4.15°

@@ -153,7 +153,7 @@ def test_stall_warning_when_the_section_stalls_early(cache):
     table = build_table(spec, cache)
     warning = table.provenance.figures["stall_warning"]
     assert warning and "below the stall angle 14°" in warning
-    assert warning in table.provenance.warnings
+    assert f"stall warning: {warning}" in table.provenance.warnings
 
 
 def test_avl_off_uses_the_lifting_line(cache):

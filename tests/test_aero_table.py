@@ -243,3 +243,10 @@ def test_table_save_load_keeps_provenance(cache, tmp_path):
     again = CoefficientTable.load(tmp_path / "t.npy", name="x")
     assert again.provenance.stages[0].program == table.provenance.stages[0].program
     assert np.array_equal(again.grid()[3], table.grid()[3])
+
+
+def test_bad_dat_profile_in_a_wing_is_a_clear_error(tmp_path):
+    (tmp_path / "t.dat").write_text("T\n1 0\n0.5 0.1\nzero 0\n0.5 -0.1\n1 0\n")
+    spec = WingSpec("t.dat", 0.2, 1.0, 10, 10, base_dir=tmp_path, name="Fin")
+    with pytest.raises(AeroInputError, match=r"wing 'Fin': .*t\.dat: line 4: 'zero 0'"):
+        build_table(spec, tmp_path / "cache")

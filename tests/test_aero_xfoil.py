@@ -162,3 +162,13 @@ def test_neuralfoil_fallback_agrees_with_xfoil(tmp_path, naca0012_polar):
     section = _section_neuralfoil(spec, naca_coordinates("0012"), 10.0)
     cl8 = float(np.interp(np.radians(8.0), section.alpha_rad, section.cl))
     assert cl8 == pytest.approx(xfoil_cl8, rel=0.03)
+
+
+def test_missing_xfoil_falls_back_with_a_warning(tmp_path):
+    spec = WingSpec("NACA2412", 0.2, 1.6, 10, 72, name="Wing")
+    table = build_table(spec, tmp_path, xfoil_executable=str(tmp_path / "no-xfoil"),
+                        neuralfoil=False)
+    assert table.provenance.stage("section").program == "thin-airfoil theory"
+    assert any("XFOIL not found" in w for w in table.provenance.warnings)
+    # thin-airfoil section (2π, α0 = −2.08°) on AVL's AR 8 wing
+    assert table.provenance.figures["alpha0_wing_deg"] == pytest.approx(-2.08, abs=0.05)

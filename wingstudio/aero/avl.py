@@ -38,6 +38,9 @@ N_CHORD = 8
 """Chordwise vortices (Drake's value)."""
 N_SPAN = 20
 """Spanwise vortices per half wing, sine-spaced toward the tip (Drake used 16 over the span)."""
+MAX_CAMBER_POINTS = 100
+"""AVL reads at most 300 points from an AFILE (and stops the whole process beyond that): the
+camber line is resampled to this many points, written as 2·n − 1."""
 N_ANGLES = 25
 """Angles from −α_s to α_s (Drake's α_s/12 steps)."""
 
@@ -84,6 +87,9 @@ def avl_version() -> str | None:
 
 def _camber_file(camber: np.ndarray) -> str:
     """A zero-thickness 'airfoil' (both surfaces on the camber line), Selig order, for AFILE."""
+    if len(camber) > MAX_CAMBER_POINTS:
+        x = 0.5 * (1.0 - np.cos(np.linspace(0.0, np.pi, MAX_CAMBER_POINTS)))
+        camber = np.column_stack([x, np.interp(x, camber[:, 0], camber[:, 1])])
     upper = camber[::-1]
     lower = camber[1:]
     points = np.vstack([upper, lower])

@@ -59,7 +59,7 @@ SPEED_OF_SOUND_MPS = 341.0
 """Drake's speed of sound: M = V/341."""
 MAX_SECTION_STALL_DEG = 25.0
 """Sections are analysed to at most this angle; larger stall angles are clipped (warning)."""
-MODEL_VERSION = "2"
+MODEL_VERSION = "3"
 """Bump when the composition changes, to invalidate cached tables."""
 SECTION_STEP_DEG = 0.5
 
@@ -244,6 +244,7 @@ class _Section:
     warnings: list[str]
     files: dict[str, str]
     unconverged: int = 0
+    mode: str | None = None
 
 
 def _profile(spec: WingSpec) -> airfoils.Profile:
@@ -294,6 +295,7 @@ def _section_xfoil(
         list(polar.warnings),
         {f"xfoil/{k}": v for k, v in polar.files.items()},
         polar.n_unconverged,
+        polar.mode,
     )
 
 
@@ -324,9 +326,11 @@ def _section_neuralfoil(spec: WingSpec, coords: np.ndarray, stall_deg: float) ->
     )
 
 
-def _section_thin(spec: WingSpec, coords: np.ndarray, stall_deg: float) -> _Section:
+def _section_thin(
+    spec: WingSpec, coords: np.ndarray, camber: np.ndarray, stall_deg: float
+) -> _Section:
     start = time.perf_counter()
-    thin = theory.thin_airfoil(airfoils.camber_line(coords, 81))
+    thin = theory.thin_airfoil(camber)
     thickness = float(np.ptp(coords[:, 1])) if len(coords) else 0.0
     alpha = np.radians(np.arange(-stall_deg, stall_deg + 1e-9, SECTION_STEP_DEG))
     cl = thin.cl_alpha_per_rad * (alpha - thin.alpha0_rad)
@@ -345,7 +349,11 @@ def _section_thin(spec: WingSpec, coords: np.ndarray, stall_deg: float) -> _Sect
 
 
 def _section(
-    spec: WingSpec, coords: np.ndarray, stall_deg: float, options: BuildOptions
+    spec: WingSpec,
+    coords: np.ndarray,
+    camber: np.ndarray,
+    stall_deg: float,
+    options: BuildOptions,
 ) -> _Section:
     """XFOIL, else NeuralFoil (if installed and allowed), else thin-airfoil theory."""
     reasons = []
@@ -359,7 +367,7 @@ def _section(
     if options.neuralfoil and _neuralfoil_version() is not None:
         section = _section_neuralfoil(spec, coords, stall_deg)
     else:
-        section = _section_thin(spec, coords, stall_deg)
+        section = _section_thin(spec, coords, camber, stall_deg)
     section.warnings.append(
         f"section stage: {'; '.join(reasons)}; used {section.stage.program} instead (approximate)"
     )
@@ -469,9 +477,9 @@ def _build_airfoil(
             + ("; stall ≥ 180° also switches the post-stall moment off" if stall_deg >= 180 else "")
         )
         stall_deg = MAX_SECTION_STALL_DEG
-    camber = airfoils.camber_line(profile.code if profile.kind == "naca" else coords, 81)
+    camber = airfoils.camber_line(profile.code if profile.kind == "naca" else coords, 161)
     with ThreadPoolExecutor(max_workers=1) as pool:  # XFOIL runs while AVL does
-        section_job = pool.submit(_section, spec, coords, stall_deg, options)
+        section_job = pool.submit(_section, spec, coords, camber, stall_deg, options)
         wing = _wing_avl(spec, camber, stall_deg, options)
         section = section_job.result()
     slope_s, alpha0 = section_slope(section.alpha_rad, section.cl)
@@ -497,7 +505,7 @@ def _build_airfoil(
     )
     warning = _stall_warning(section, stall_deg)
     if warning:
-        prov.warnings.append(warning)
+        prov.warnings.append(f"stall warning: {warning}")
     prov.figures.update(
         {
             "CL_alpha_section_per_rad": slope_s,
@@ -507,6 +515,7 @@ def _build_airfoil(
             "section_cd_min": cd0,
             "xfoil_unconverged": section.unconverged,
             "Cm0_avl": wing.cm0_avl,
+            "xfoil_mode": section.mode,
             "stall_warning": warning,
         }
     )

@@ -249,8 +249,12 @@ class CoefficientTable:
         """Save as ``path`` (``.npy``: the non-dimensional grid) and ``path`` with suffix
         ``.json`` (area, chord, density, provenance): the cache format, quick to load."""
         path = Path(path)
-        meta = {"area_m2": self.area_m2, "chord_m": self.chord_m, "rho_kg_m3": self.rho_kg_m3,
-                "provenance": json.loads(self.provenance.to_json())}
+        meta = {
+            "area_m2": self.area_m2,
+            "chord_m": self.chord_m,
+            "rho_kg_m3": self.rho_kg_m3,
+            "provenance": json.loads(self.provenance.to_json()),
+        }
         path.with_suffix(".json").write_text(json.dumps(meta))
         with open(path, "wb") as stream:
             np.save(stream, self._coeffs)
@@ -262,5 +266,13 @@ class CoefficientTable:
         meta = json.loads(path.with_suffix(".json").read_text())
         coeffs = np.load(path)
         provenance = Provenance.from_json(json.dumps(meta["provenance"]))
-        return cls(coeffs[0], coeffs[1], coeffs[2], meta["area_m2"], meta["chord_m"], provenance,
-                   name=name, rho_kg_m3=meta["rho_kg_m3"])
+        return cls(
+            coeffs[0],
+            coeffs[1],
+            coeffs[2],
+            meta["area_m2"],
+            meta["chord_m"],
+            provenance,
+            name=name,
+            rho_kg_m3=meta["rho_kg_m3"],
+        )
