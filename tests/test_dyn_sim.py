@@ -36,7 +36,7 @@ def accelerations(sim: Simulation, state, u=None) -> tuple[np.ndarray, np.ndarra
 
 
 def test_free_fall_matches_half_g_t_squared() -> None:
-    dt = 5e-7  # DART's semi-implicit Euler is off by g·t·dt/2: dt/t = 5e-7 relative after 1 s
+    dt = 8e-7  # DART's semi-implicit Euler is off by g·t·dt/2: dt/t = 8e-7 relative after 1 s
     sim = Simulation(block(), dt=dt, aero=False)
     sim.run(1.0)
     z = sim.root_pose()[2, 3]
