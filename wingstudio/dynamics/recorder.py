@@ -56,7 +56,7 @@ class Recorder:
         sim = self.sim
         X_WB = sim.root_pose()
         roll, pitch, yaw = (math.degrees(a) for a in sim.root_rpy_rad())
-        v_W = sim._bodies[0].getLinearVelocity()
+        v_W = sim.root_velocity()[1]
         flow = sim.wing_flow()
         row = [sim.time_s, *X_WB[:3, 3].tolist(), roll, pitch, yaw, *v_W.tolist()]
         for name in sim.wing_names:

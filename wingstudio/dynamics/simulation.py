@@ -686,6 +686,12 @@ class Simulation:
         """``X_WB`` of the root link."""
         return self._bodies[0].getWorldTransform().matrix()
 
+    def root_velocity(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(w_WB_W, v_WBo_W)`` of the root link: angular velocity and the velocity of its origin,
+        in world."""
+        root = self._bodies[0]
+        return root.getAngularVelocity(), root.getLinearVelocity()
+
     def root_rpy_rad(self) -> tuple[float, float, float]:
         """URDF fixed-axis roll, pitch, yaw of the root link (pitch about +y: positive nose down)."""
         return matrix_rpy(self.root_pose()[:3, :3])
