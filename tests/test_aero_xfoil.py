@@ -88,7 +88,7 @@ def test_xfoil_killed_mid_run_is_retried(tmp_path):
                                     'kill -KILL $pid; fi')
     polar = run_polar(naca_coordinates("0012"), 1e6, 0.0, 6.0, executable=executable)
     assert any("crashed (SIGKILL)" in a for a in polar.attempts)
-    assert any("fresh Xvfb: exited normally" in a for a in polar.attempts)
+    assert any("retry: exited normally" in a for a in polar.attempts)
     assert polar.CL[_at(polar, 6.0)] == pytest.approx(0.69, abs=0.03)
 
 

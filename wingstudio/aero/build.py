@@ -27,6 +27,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import numbers
 import os
 import tempfile
 import time
@@ -102,7 +103,7 @@ class WingSpec:
             ("nominal_speed", self.nominal_speed_mps, "m/s"),
         ]
         for attribute, value, unit in checks:
-            if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
+            if not (isinstance(value, numbers.Real) and np.isfinite(value) and value > 0):
                 raise AeroInputError(
                     f"wing '{self.name}': {attribute}={value!r} {unit}; it must be a number > 0 "
                     f"(fix the {attribute} attribute of its <wing> element)"

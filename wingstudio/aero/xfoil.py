@@ -9,7 +9,8 @@ Graphics: the XFOIL 6.99 build on this machine dies of SIGFPE on the first opera
 its graphics are switched off (``PLOP`` / ``G``), in every command sequence tried. With graphics on
 it needs an X display, so each Python process starts one private ``Xvfb`` (``-displayfd`` picks a
 free display number) and points XFOIL at it; the user's own display is never used. Order of
-attempts: virtual display; virtual display again after a crash (with a fresh Xvfb); graphics off.
+attempts: virtual display; virtual display again after a crash (Xvfb restarted if it died);
+graphics off.
 The mode that worked is reported in :attr:`XfoilPolar.mode`.
 
 Conventions: α in degrees as XFOIL prints it; CL, CD, CDp, CM section coefficients, CM about the
@@ -128,12 +129,13 @@ class _VirtualDisplay:
         self._pid = os.getpid()
         atexit.register(self.stop)
 
-    def display(self, restart: bool = False) -> str | None:
-        """The ``DISPLAY`` value (``":7"``), starting Xvfb if needed; None when Xvfb is missing."""
+    def display(self) -> str | None:
+        """The ``DISPLAY`` value (``":7"``), starting Xvfb if needed (again, if it died); None
+        when Xvfb is missing. Several XFOIL processes share the one server."""
         with self._lock:
             if self._pid != os.getpid():  # inherited through fork: not ours to use
                 self._proc, self._display, self._pid = None, None, os.getpid()
-            if restart or (self._proc is not None and self._proc.poll() is not None):
+            if self._proc is not None and self._proc.poll() is not None:
                 self._stop_locked()
             if self._proc is None:
                 self._start_locked()
@@ -348,20 +350,16 @@ def _sweep(
     iterations: int,
     timeout_s: float,
 ) -> _Sweep:
-    """One sweep 0 → ``alpha_end_deg``: virtual display, again with a fresh Xvfb, graphics off.
+    """One sweep 0 → ``alpha_end_deg``: virtual display, the same again, then graphics off.
 
     A hang is not retried (it would cost the timeout again); the angles converged before it are
     kept. A crash is retried. The attempt with the most converged angles is returned.
     """
-    plan = [
-        ("virtual display", True, False),
-        ("virtual display, fresh Xvfb", True, True),
-        ("graphics off", False, False),
-    ]
+    plan = [("virtual display", True), ("virtual display, retry", True), ("graphics off", False)]
     attempts: list[str] = []
     best: tuple[str, _Attempt] | None = None
-    for mode, graphics, restart in plan:
-        display = _DISPLAY.display(restart=restart) if graphics else None
+    for mode, graphics in plan:
+        display = _DISPLAY.display() if graphics else None
         if graphics and display is None:
             attempts.append(f"{mode}: Xvfb not available")
             continue
