@@ -122,7 +122,10 @@ def test_a_hung_xfoil_leaves_no_process_behind(tmp_path):
     with pytest.raises(XfoilError):
         run_polar(naca_coordinates("0012"), 1e6, 0.0, 10.0, timeout_s=0.05, executable=executable)
     for line in (tmp_path / "pid").read_text().split():
-        assert not Path(f"/proc/{int(line)}").exists() or _is_zombie(int(line))
+        deadline = time.monotonic() + 2.0  # SIGKILL is delivered asynchronously
+        while Path(f"/proc/{int(line)}").exists() and not _is_zombie(int(line)):
+            assert time.monotonic() < deadline, f"XFOIL process {line} survived its timeout"
+            time.sleep(0.02)
 
 
 def _is_zombie(pid: int) -> bool:
