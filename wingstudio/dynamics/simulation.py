@@ -608,10 +608,9 @@ class Simulation:
                                       f"its aerodynamic load is not finite ({load})")
         raise DivergenceError(self.time_s, "the thrust elements", "a thrust is not finite")
 
-    def step(self, u: InputLike = None) -> None:
-        """Advance one time step with input ``u`` (held over the step)."""
-        if u is not None:
-            self._apply_inputs(self._input_vector(u))
+    def _apply_loads(self) -> None:
+        """Hand DART this state's loads: effort-capped servo targets and each loaded body's
+        wrench (constant thrust-only wrenches are already set, see ``_apply_inputs``)."""
         for i, dj, kp, effort in self._capped_servos:
             q = dj.getPosition(0)
             cap = effort / kp
@@ -620,6 +619,12 @@ class Simulation:
         for bn, F, T in self._wrenches:
             bn.setExtForce(F, _ZERO3, True, True)
             bn.setExtTorque(T, True)
+
+    def step(self, u: InputLike = None) -> None:
+        """Advance one time step with input ``u`` (held over the step)."""
+        if u is not None:
+            self._apply_inputs(self._input_vector(u))
+        self._apply_loads()
         self._world.step(False)
         self._loads_valid = False
         v = self._skel.getVelocities()
@@ -636,10 +641,7 @@ class Simulation:
             self.set_state(state)
         if u is not None:
             self._apply_inputs(self._input_vector(u))
-        self._compute_loads()
-        for bn, F, T in self._wrenches:
-            bn.setExtForce(F, _ZERO3, True, True)
-            bn.setExtTorque(T, True)
+        self._apply_loads()
         self._skel.computeForwardDynamics()
         return self._skel.getAccelerations()
 
