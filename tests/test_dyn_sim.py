@@ -343,3 +343,12 @@ def test_input_limits_and_set_input() -> None:
     assert sim.input.tolist() == [10.0] and sim.time_s == 0.0
     torque = Simulation(glider(), tables=glider_tables(), servo=ServoConfig(mode="torque"))
     assert torque.input_limits()[1].tolist() == [100.0]        # the hinge's effort, N·m
+
+
+def test_spin_runaway_names_the_link_and_its_largest_load() -> None:
+    sim = Simulation(winged_block(), tables={"W": const_table(cl=0.01, cm=0.5)},
+                     max_rate_radps=50.0)
+    sim.reset(sim.initial_state(speed_mps=20.0))
+    with pytest.raises(DivergenceError, match=r"link 'block'.*force element 'W'") as info:
+        sim.run(5.0)
+    assert info.value.element == "link 'block'" and 0 < info.value.time_s < 5.0

@@ -231,6 +231,7 @@ class Simulation:
         self.planar = planar
         self.dt_s = dt
         self.max_speed_mps = max_speed_mps
+        self._max_rate_radps = max_rate_radps
         self.wind_W_mps = np.asarray(wind_W_mps, dtype=float)
         self._has_wind = bool(np.any(self.wind_W_mps != 0))
         self._world = self.built.world
@@ -254,6 +255,7 @@ class Simulation:
         limit2[[3, 4, 5] if not planar else [0, 1]] = max_speed_mps**2
         self._inv_limit2 = 1.0 / limit2
         self._loads_valid = False
+        self._surface_loads: list = []
         self.reset()
 
     # --- construction -------------------------------------------------------------------------
@@ -646,19 +648,32 @@ class Simulation:
         return self._skel.getAccelerations()
 
     def _raise_divergence(self) -> None:
+        """Name what ran away: a non-finite coordinate, or the fastest link and the force element
+        with the largest load on it."""
         t = self.time_s
-        if not np.all(np.isfinite(self._skel.getVelocities())) or \
-                not np.all(np.isfinite(self._skel.getPositions())):
-            raise DivergenceError(t, f"link '{self.body_names[0]}'", "the state is not finite")
-        worst, worst_speed = "", -1.0
-        for name, bn in zip(self.body_names, self._bodies, strict=True):
-            s = float(np.linalg.norm(bn.getLinearVelocity()))
-            w = float(np.linalg.norm(bn.getAngularVelocity()))
-            if max(s, w) > worst_speed:
-                worst, worst_speed = name, max(s, w)
-        raise DivergenceError(t, f"link '{worst}'",
-                              f"speed or rotation rate {worst_speed:.6g} exceeds the limit of "
-                              f"{self.max_speed_mps:g} (m/s or rad/s); reduce the time step or "
+        state = np.concatenate([self._skel.getPositions(), self._skel.getVelocities()])
+        if not np.all(np.isfinite(state)):
+            i = int(np.flatnonzero(~np.isfinite(state))[0]) % len(self.position_names)
+            raise DivergenceError(t, f"coordinate '{self.position_names[i]}'",
+                                  "the state is not finite; reduce the time step or check the "
+                                  "inertias and coefficients")
+        worst, worst_rate, worst_speed, worst_w = 0, -1.0, 0.0, 0.0
+        for b, bn in enumerate(self._bodies):
+            speed = float(np.linalg.norm(bn.getLinearVelocity()))
+            rate = float(np.linalg.norm(bn.getAngularVelocity()))
+            if speed / self.max_speed_mps + rate / self._max_rate_radps > worst_rate:
+                worst, worst_rate = b, speed / self.max_speed_mps + rate / self._max_rate_radps
+                worst_speed, worst_w = speed, rate
+        culprit = ""
+        loads = [(math.hypot(*load[:3]), s.element) for s, load in
+                 zip(self._surfaces, self._surface_loads or (), strict=False) if s.body == worst]
+        if loads:
+            force, name = max(loads)
+            culprit = f"; the largest load on it is force element '{name}' ({force:.3g} N)"
+        raise DivergenceError(t, f"link '{self.body_names[worst]}'",
+                              f"moving at {worst_speed:.4g} m/s and {worst_w:.4g} rad/s, beyond "
+                              f"the limits of {self.max_speed_mps:g} m/s for the root and "
+                              f"{self._max_rate_radps:g} rad/s{culprit}; reduce the time step or "
                               "check the element's inertia and coefficients")
 
     def run(self, duration_s: float, controller: InputLike | Callable[[Simulation], InputLike]
