@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Any
 import dartpy as dart
 import numpy as np
 
-from wingstudio.model.sim import SimModel, SimWing
+from wingstudio.model.sim import SimJoint, SimModel, SimWing
 from wingstudio.model.views import Origin, Propellor, matrix_rpy
 
 from .forces import UniformTable, control_surface_pose
@@ -175,7 +175,9 @@ def _as_sim_model(model: Any) -> SimModel:
     return view()
 
 
-def _child_axis_inertia(model: SimModel, joint) -> float:
+def _child_axis_inertia(model: SimModel, joint: SimJoint) -> float:
+    """The child body's moment of inertia about the joint axis (kg·m²), or its mass (kg) for a
+    prismatic joint."""
     body = model.body(joint.child)
     axis = np.asarray(joint.axis_J, float)
     axis = axis / np.linalg.norm(axis)
@@ -315,7 +317,8 @@ class Simulation:
     def _build_thrusters(self) -> None:
         channel = {c.target: i for i, c in enumerate(self.model.inputs)
                    if c.kind in ("thrust", "propellor")}
-        self._thrusters = []
+        # (name, body index, input index, p_BT, unit axis_B, thrust scale, moment scale)
+        self._thrusters: list[tuple[str, int, int, np.ndarray, np.ndarray, float, float]] = []
         for t in self.model.thrusters:
             e = t.element
             i = channel.get(e.name)
@@ -331,7 +334,8 @@ class Simulation:
                                     scale_f, scale_m))
 
     def _build_joint_inputs(self) -> None:
-        self._joint_inputs = []   # (input index, dart joint, kp, effort)
+        # (input index, DART joint, servo stiffness or 0 for torque drive, effort cap)
+        self._joint_inputs: list[tuple[int, dart.dynamics.Joint, float, float]] = []
         self._lower = np.array([c.lower for c in self.model.inputs], float)
         self._upper = np.array([c.upper for c in self.model.inputs], float)
         sim_joints = {j.name: j for j in self.model.joints}
@@ -423,7 +427,7 @@ class Simulation:
         n = len(self._bodies)
         F = np.zeros((n, 3))
         T = np.zeros((n, 3))
-        self._thrust_B = []
+        self._thrust_B: list[tuple[str, int, np.ndarray, np.ndarray, np.ndarray]] = []
         for name, b, i, p, axis, scale_f, scale_m in self._thrusters:
             f = scale_f * self._u[i] * axis
             m = scale_m * self._u[i] * axis

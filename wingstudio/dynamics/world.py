@@ -23,7 +23,8 @@ from dataclasses import dataclass, field
 import dartpy as dart
 import numpy as np
 
-from wingstudio.model.sim import SimModel
+from wingstudio.model.sim import SimJoint, SimModel
+from wingstudio.model.views import Geometry
 
 __all__ = ["GRAVITY_MPS2", "BuiltWorld", "WorldError", "build_world"]
 
@@ -73,7 +74,7 @@ def _inertia(model: SimModel, name: str) -> dart.dynamics.Inertia:
     return dart.dynamics.Inertia(float(body.mass_kg), np.asarray(body.p_BoBcm_B, float), I_Bcm_B)
 
 
-def _shape(geometry) -> dart.dynamics.Shape | None:
+def _shape(geometry: Geometry) -> dart.dynamics.Shape | None:
     kind = geometry.kind
     if kind == "box":
         return dart.dynamics.BoxShape(np.asarray(geometry.size, dtype=float))
@@ -101,7 +102,9 @@ def _add_collisions(model: SimModel, name: str, body: dart.dynamics.BodyNode,
         node.createDynamicsAspect()
 
 
-def _joint_properties(model: SimModel, joint) -> object:
+def _joint_properties(
+    model: SimModel, joint: SimJoint
+) -> dart.dynamics.RevoluteJointProperties | dart.dynamics.PrismaticJointProperties:
     if joint.type in ("revolute", "continuous"):
         props = dart.dynamics.RevoluteJointProperties()
     elif joint.type == "prismatic":
@@ -125,7 +128,8 @@ def _joint_properties(model: SimModel, joint) -> object:
     return props
 
 
-def _create_child(model: SimModel, parent: dart.dynamics.BodyNode, joint):
+def _create_child(model: SimModel, parent: dart.dynamics.BodyNode,
+                  joint: SimJoint) -> tuple[dart.dynamics.Joint, dart.dynamics.BodyNode]:
     props = _joint_properties(model, joint)
     skeleton = parent.getSkeleton()
     if joint.type == "prismatic":
