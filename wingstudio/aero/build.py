@@ -60,7 +60,7 @@ SPEED_OF_SOUND_MPS = 341.0
 """Drake's speed of sound: M = V/341."""
 MAX_SECTION_STALL_DEG = 25.0
 """Sections are analysed to at most this angle; larger stall angles are clipped (warning)."""
-MODEL_VERSION = "3"
+MODEL_VERSION = "4"
 """Bump when the composition changes, to invalidate cached tables."""
 SECTION_STEP_DEG = 0.5
 
@@ -365,9 +365,13 @@ def _section(
             reasons.append(str(exc))
     else:
         reasons.append("XFOIL switched off")
+    section = None
     if options.neuralfoil and _neuralfoil_version() is not None:
-        section = _section_neuralfoil(spec, coords, stall_deg)
-    else:
+        try:
+            section = _section_neuralfoil(spec, coords, stall_deg)
+        except Exception as exc:  # a third-party model: any failure means "use the theory"
+            reasons.append(f"NeuralFoil failed ({exc})")
+    if section is None:
         section = _section_thin(spec, coords, camber, stall_deg)
     section.warnings.append(
         f"section stage: {'; '.join(reasons)}; used {section.stage.program} instead (approximate)"
@@ -501,9 +505,7 @@ def _build_airfoil(
         spec.aspect_ratio,
     )
     cd0 = float(section.cd.min())
-    coeffs = compose.compose(
-        _grid(), attached, np.radians(stall_deg), cd0, moment=spec.stall_angle_deg < 180.0
-    )
+    coeffs = _compose(prov, attached, stall_deg, cd0, moment=spec.stall_angle_deg < 180.0)
     warning = _stall_warning(section, stall_deg)
     if warning:
         prov.warnings.append(f"stall warning: {warning}")
@@ -523,6 +525,30 @@ def _build_airfoil(
     return coeffs
 
 
+def _compose(
+    prov: Provenance, attached: compose.Attached | None, stall_deg: float, cd0: float, moment: bool
+) -> tuple[np.ndarray, ...]:
+    """The 360° composition on the grid, recorded as the "post stall" stage."""
+    start = time.perf_counter()
+    coeffs = compose.compose(_grid(), attached, np.radians(stall_deg), cd0, moment=moment)
+    detail = (
+        f"flat plate beyond {stall_deg:g} deg, C1 blend over "
+        f"{np.degrees(compose.BLEND_WIDTH_RAD):g} deg; CD90 {compose.CD90:g}, cd0 {cd0:.4g}"
+        + ("" if moment else "; no post-stall moment (stall >= 180 deg)")
+    )
+    prov.stages.append(
+        Stage(
+            "post stall",
+            "flat plate, moving centre of pressure",
+            "",
+            time.perf_counter() - start,
+            False,
+            detail,
+        )
+    )
+    return coeffs
+
+
 def _build_flat_plate(spec: WingSpec, prov: Provenance) -> tuple[np.ndarray, ...]:
     stall_rad = np.radians(min(spec.stall_angle_deg, 180.0))
     moment = spec.stall_angle_deg < 180.0
@@ -530,7 +556,7 @@ def _build_flat_plate(spec: WingSpec, prov: Provenance) -> tuple[np.ndarray, ...
         "CM = 0 inside the stall angle" if moment else "stall >= 180 deg: CM = 0 everywhere"
     )
     prov.stages.append(Stage("section", "flat plate (analytic)", "", 0.0, False, detail))
-    return compose.compose(_grid(), None, stall_rad, 0.0, moment=moment)
+    return _compose(prov, None, float(np.degrees(stall_rad)), 0.0, moment=moment)
 
 
 def _build_tabulated(
@@ -572,12 +598,8 @@ def _build_tabulated(
         f"post-stall flat plate used beyond ±{stall_deg:g}°"
     )
     attached = compose.Attached(table.alpha_rad, table.CL, table.CD, table.CM)
-    return compose.compose(
-        grid,
-        attached,
-        np.radians(stall_deg),
-        float(table.CD.min()),
-        moment=spec.stall_angle_deg < 180.0,
+    return _compose(
+        prov, attached, stall_deg, float(table.CD.min()), moment=spec.stall_angle_deg < 180.0
     )
 
 
@@ -626,26 +648,13 @@ def _build_cold(spec: WingSpec, options: BuildOptions, key: str) -> CoefficientT
         cl, cd, cm = _build_tabulated(spec, profile, prov)
     else:
         cl, cd, cm = _build_airfoil(spec, profile, options, prov, files)
-    t_post = time.perf_counter()
     cd = np.maximum(cd, 0.0)
     for values in (cl, cd, cm):
         values[-1] = values[0]  # the seam at ±180°: one value
-    prov.stages.append(
-        Stage(
-            "post stall",
-            "flat plate, moving centre of pressure",
-            "",
-            0.0,
-            False,
-            f"blend over {np.degrees(compose.BLEND_WIDTH_RAD):g} deg "
-            f"after the stall angle {spec.stall_angle_deg:g} deg",
-        )
-    )
     table = CoefficientTable(cl, cd, cm, spec.area_m2, spec.chord_m, prov, name=spec.name)
     prov.figures.update(_headline_figures(spec, table))
     prov.approximate = any(s.approximate for s in prov.stages)
     prov.files = _keep_files(spec, options, files) if options.use_cache else None
-    prov.stages[-1].elapsed_s = time.perf_counter() - t_post
     prov.total_s = time.perf_counter() - start
     return table
 
