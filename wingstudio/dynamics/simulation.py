@@ -363,8 +363,11 @@ class Simulation:
                 self._joint_inputs.append((i, dj, 0.0, effort))
         for name, dj in self.built.joints.items():
             dj.setLimitEnforcement(name not in servoed and dj.hasPositionLimit(0))
-        self._capped_servos = [(i, dj, kp, effort) for i, dj, kp, effort in self._joint_inputs
+        # (input index, DART joint, dof index in the skeleton, largest spring stretch effort/kp)
+        self._capped_servos = [(i, dj, dj.getIndexInSkeleton(0), effort / kp)
+                               for i, dj, kp, effort in self._joint_inputs
                                if kp > 0 and math.isfinite(effort)]
+        self._cap_active = [True] * len(self._capped_servos)
 
     # --- inputs -------------------------------------------------------------------------------
 
@@ -411,6 +414,8 @@ class Simulation:
         if not force and np.array_equal(u, self._u):
             return
         self._u = u
+        self._u_list = u.tolist()
+        self._cap_active = [True] * len(self._capped_servos)
         self._loads_valid = False
         for i, dj, kp, _ in self._joint_inputs:
             if kp > 0:
@@ -614,13 +619,29 @@ class Simulation:
                                       f"its aerodynamic load is not finite ({load})")
         raise DivergenceError(self.time_s, "the thrust elements", "a thrust is not finite")
 
+    def _cap_servos(self) -> None:
+        """Keep each effort-limited servo's spring stretch within effort/stiffness: the rest
+        position moves only while the joint is farther than that from its command."""
+        q = self._skel.getPositions().tolist()
+        u = self._u_list
+        active = self._cap_active
+        for k, (i, dj, dof, cap) in enumerate(self._capped_servos):
+            error = u[i] - q[dof]
+            if error > cap:
+                dj.setRestPosition(0, q[dof] + cap)
+                active[k] = True
+            elif error < -cap:
+                dj.setRestPosition(0, q[dof] - cap)
+                active[k] = True
+            elif active[k]:
+                dj.setRestPosition(0, u[i])
+                active[k] = False
+
     def _apply_loads(self) -> None:
         """Hand DART this state's loads: effort-capped servo targets and each loaded body's
         wrench (constant thrust-only wrenches are already set, see ``_apply_inputs``)."""
-        for i, dj, kp, effort in self._capped_servos:
-            q = dj.getPosition(0)
-            cap = effort / kp
-            dj.setRestPosition(0, q + min(max(self._u[i] - q, -cap), cap))
+        if self._capped_servos:
+            self._cap_servos()
         self._compute_loads()
         for bn, F, T in self._wrenches:
             bn.setExtForce(F, _ZERO3, True, True)
