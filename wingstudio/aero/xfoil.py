@@ -104,12 +104,13 @@ def xfoil_version(executable: str | None = None) -> str | None:
     if path is None:
         return None
     if path not in _VERSION_CACHE:
-        try:
-            out = subprocess.run(
-                [path], input="QUIT\n", capture_output=True, text=True, timeout=10.0
-            ).stdout
-        except (OSError, subprocess.TimeoutExpired):
-            out = ""
+        with tempfile.TemporaryDirectory(prefix="wsv") as tmp:
+            try:
+                out = subprocess.run(
+                    [path], input="QUIT\n", capture_output=True, text=True, timeout=10.0, cwd=tmp
+                ).stdout
+            except (OSError, subprocess.TimeoutExpired):
+                out = ""
         match = re.search(r"XFOIL\s+Version\s+([\w.]+)", out)
         _VERSION_CACHE[path] = match.group(1) if match else "unknown"
     return _VERSION_CACHE[path]
