@@ -68,19 +68,35 @@ def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: in
             sim._loads_valid = False
             sim._compute_loads()
 
+    def apply_only(n: int) -> None:
+        zero = np.zeros(3)
+        for _ in range(n):
+            for bn, F, T in sim._wrenches:
+                bn.setExtForce(F, zero, True, True)
+                bn.setExtTorque(T, True)
+
+    def check_only(n: int) -> None:
+        skel, inv = sim.built.skeleton, sim._inv_limit2
+        for _ in range(n):
+            v = skel.getVelocities()
+            float((v * v) @ inv)
+
     t_full = best_per_step(with_forces, steps, repeat)
     t_bare = best_per_step(bare, steps, repeat)
     sim.reset(start)
     sim.step(u)
     t_loads = best_per_step(loads_only, steps, repeat)
+    t_apply = best_per_step(apply_only, steps, repeat)
+    t_check = best_per_step(check_only, steps, repeat)
     n_bodies = len(sim._aero_bodies)
     print(f"{label} ({path.name}): {len(sim.body_names)} bodies, {len(sim.wing_names)} wings, "
           f"{len(sim.model.thrusters)} thrusters, dt = {sim.dt_s * 1e3:g} ms")
     print(f"  step with forces   {t_full * 1e6:7.1f} µs   real-time factor {sim.dt_s / t_full:6.1f}×")
     print(f"  bare DART step     {t_bare * 1e6:7.1f} µs   real-time factor {sim.dt_s / t_bare:6.1f}×")
     print(f"  overhead ratio     {t_full / t_bare:7.2f}    (step with forces) / (bare DART step)")
-    print(f"  of which: aerodynamic loads {t_loads * 1e6:.1f} µs ({n_bodies} velocity queries), "
-          f"force application + servo + checks {(t_full - t_bare - t_loads) * 1e6:.1f} µs")
+    print(f"  parts: aerodynamic loads {t_loads * 1e6:.1f} µs ({n_bodies} velocity queries), "
+          f"applying {2 * n_bodies} force calls {t_apply * 1e6:.1f} µs, divergence check "
+          f"{t_check * 1e6:.1f} µs")
 
 
 def bench_random(path: Path, count: int, seconds: float) -> int:
@@ -113,7 +129,7 @@ def bench_random(path: Path, count: int, seconds: float) -> int:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seconds", type=float, default=5.0, help="simulated time per timing run")
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--random-states", type=int, default=10_000)
     args = parser.parse_args()
     for label, (path, inputs) in MODELS.items():
