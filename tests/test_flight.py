@@ -1,0 +1,217 @@
+"""Will it fly: mass properties, neutral point, trim, linearisation, modes and LQR, each against
+an independent figure (closed form, DART's own mass properties, the nonlinear simulation)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import GLIDER_URDF, SAMPLE_GLIDER, SAMPLE_PLANE
+
+from wingstudio.dynamics import Simulation
+from wingstudio.flight import linearise, lqr, mass_properties, modes, static_stability, trim
+from wingstudio.model import Document
+
+# --- a wing-plus-tail model with a closed-form neutral point -------------------------------------
+
+WING_C, WING_B, TAIL_C, TAIL_B, X_TAIL = 0.15, 0.9, 0.08, 0.3, -0.45
+
+
+def wing_tail(x_cg: float, tail_pitch_rad: float = 0.0) -> Document:
+    """A rigid glider: flat-plate wing (quarter chord at x = 0) and tail at X_TAIL, no pitching
+    moment (stall_angle 181), one body whose centre of mass is at ``x_cg``."""
+    return Document.from_string(f"""<robot name="wing_tail">
+  <link name="body">
+    <inertial><origin xyz="{x_cg} 0 0"/><mass value="0.2"/>
+      <inertia ixx="2e-3" ixy="0" ixz="0" iyy="4e-3" iyz="0" izz="5e-3"/></inertial>
+  </link>
+  <force_element name="wing"><wing profile="flat plate" chord="{WING_C}" span="{WING_B}" stall_angle="181"
+    nominal_speed="9"><parent link="body"/><origin xyz="0 0 0"/></wing></force_element>
+  <force_element name="tail"><wing profile="flat plate" chord="{TAIL_C}" span="{TAIL_B}" stall_angle="181"
+    nominal_speed="9"><parent link="body"/><origin xyz="{X_TAIL} 0 0" rpy="0 {tail_pitch_rad} 0"/></wing>
+  </force_element>
+</robot>""")
+
+
+def closed_form_np(downwash: bool) -> float:
+    """x_np = (a S_w x_w + a S_t (1-ε) x_t) / (a S_w + a S_t (1-ε)), flat plates: a = 2/rad
+    (C_L = sin 2α), ε = 2a/(π A_w)."""
+    a = 2.0
+    s_w, s_t = WING_C * WING_B, TAIL_C * TAIL_B
+    eps = 2 * a / (math.pi * WING_B / WING_C) if downwash else 0.0
+    return (a * s_w * 0.0 + a * s_t * (1 - eps) * X_TAIL) / (a * s_w + a * s_t * (1 - eps))
+
+
+@pytest.mark.parametrize("downwash", [True, False])
+def test_neutral_point_matches_the_closed_form(downwash: bool) -> None:
+    result = static_stability(wing_tail(-0.02), downwash=downwash)
+    assert abs(result.x_np_m - closed_form_np(downwash)) < 1e-3
+    assert result.c_ref_m == pytest.approx(WING_C)
+    assert result.static_margin == pytest.approx((-0.02 - result.x_np_m) / WING_C)
+
+
+def _perturbed_run(doc: Document, seconds: float) -> tuple[np.ndarray, np.ndarray]:
+    """Trim, nudge the pitch rate, fly; (times, |pitch − trim pitch|) until 1 rad or the end."""
+    sim = Simulation(doc, planar=True)
+    point = trim(sim)
+    state = point.state.copy()
+    state.v[2] += 0.05  # pitch rate, rad/s
+    sim.reset(state)
+    u = [point.inputs[n] for n in sim.input_names]
+    times, devs = [], []
+    for _ in range(int(seconds / sim.dt_s)):
+        sim.step(u)
+        times.append(sim.time_s)
+        devs.append(abs(sim.state.q[2] + point.pitch_rad))
+        if devs[-1] > 1.0:
+            break
+    return np.array(times), np.array(devs)
+
+
+def test_centre_of_mass_behind_the_neutral_point_is_predicted_unstable_and_diverges() -> None:
+    x_np = static_stability(wing_tail(0.0), downwash=False).x_np_m  # the simulator has no downwash
+    runs = {}
+    # trim needs C_m0 of the sign of C_mα: a tail set leading edge down when stable, up when not
+    for label, x_cg, tail_pitch in (("ahead", x_np + 0.03, 0.04), ("behind", x_np - 0.03, -0.04)):
+        doc = wing_tail(x_cg, tail_pitch_rad=tail_pitch)
+        sim = Simulation(doc, planar=True)
+        point = trim(sim)
+        found = modes(sim, linearise(sim, point), point.speed_mps)
+        runs[label] = ([m for m in found if not m.stable], *_perturbed_run(doc, 6.0))
+    unstable, _, devs = runs["ahead"]
+    assert not unstable and devs.max() < math.radians(3)
+    unstable, times, devs = runs["behind"]
+    assert len(unstable) == 1 and unstable[0].eigenvalue.imag == 0
+    assert devs[-1] > 1.0, "the simulation must depart"
+    # it departs at the predicted rate: the time from 0.01 to 0.1 rad is ln 10 / λ
+    t1, t2 = times[np.argmax(devs > 0.01)], times[np.argmax(devs > 0.1)]
+    assert math.log(10) / (t2 - t1) == pytest.approx(unstable[0].eigenvalue.real, rel=0.15)
+
+
+# --- mass properties against DART's own ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("path", [SAMPLE_PLANE, GLIDER_URDF], ids=lambda p: p.name)
+def test_mass_properties_match_dart(path) -> None:
+    doc = Document.load(path)
+    sim = Simulation(doc, table_options={"xfoil": False, "avl": False})
+    joints = {j.name: 0.1 * (k + 1) for k, j in enumerate(sim.model.joints)}
+    props = mass_properties(doc, joints)
+    state = sim.initial_state(joint_positions=joints)
+    sim.reset(state)
+    skel = sim.built.skeleton
+    assert props.mass_kg == pytest.approx(skel.getMass(), rel=1e-12)
+    assert np.allclose(props.p_RoCm_R, skel.getCOM(), atol=1e-12)
+
+
+# --- trim ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("path", [SAMPLE_GLIDER, GLIDER_URDF], ids=lambda p: p.name)
+@pytest.mark.parametrize("planar", [True, False], ids=["planar", "3d"])
+def test_a_glider_started_at_trim_holds_speed_and_pitch_for_10_s(path, planar: bool) -> None:
+    doc = Document.load(path)
+    point = trim(Simulation(doc, planar=True))
+    assert point.gamma_rad < 0 and point.residual < 1e-8
+    sim = Simulation(doc, planar=planar)
+    V, g = point.speed_mps, point.gamma_rad
+    sim.reset(
+        sim.initial_state(
+            v_WB_W_mps=(V * math.cos(g), 0, V * math.sin(g)),
+            rpy_rad=(0, -point.pitch_rad, 0),
+            joint_positions=point.joint_positions,
+        )
+    )
+    u = [point.inputs[n] for n in sim.input_names]
+    speeds, pitches = [], []
+    for k in range(10_000):
+        sim.step(u)
+        if k % 50 == 0:
+            v = sim.velocities()[sim.body_names[0]][1]
+            speeds.append(float(np.linalg.norm(v)))
+            pitches.append(sim.root_rpy_rad()[1])
+    assert max(abs(s - V) for s in speeds) < 0.02 * V
+    assert max(abs(p + point.pitch_rad) for p in pitches) < math.radians(1.0)
+    # the glide is the tables' own: tan γ = −D/L at the trimmed wing's α, for the whole aircraft
+    assert abs(point.glide_ratio) > 1
+
+
+def test_trim_reports_impossible_requests() -> None:
+    from wingstudio.flight import TrimError
+
+    sim = Simulation(Document.load(SAMPLE_GLIDER), planar=True)
+    with pytest.raises(TrimError, match="unknowns"):
+        trim(sim, speed_mps=7.0, gamma_rad=-0.1)  # a glider cannot hold both
+    with pytest.raises(TrimError, match="limits|acceleration"):
+        trim(sim, gamma_rad=0.0)  # level flight without thrust
+    with pytest.raises(TrimError, match="planar"):
+        trim(Simulation(Document.load(SAMPLE_GLIDER)))
+
+
+def test_powered_level_trim_uses_elevator_and_thrust() -> None:
+    sim = Simulation(Document.load(SAMPLE_PLANE), planar=True)
+    point = trim(sim, speed_mps=12.0, gamma_rad=0.0)
+    assert point.residual < 1e-8 and abs(point.gamma_rad) < 1e-12
+    assert 0 < point.inputs["propeller"] < 1
+    climb = trim(sim, speed_mps=12.0, gamma_rad=math.radians(5))
+    assert climb.inputs["propeller"] > point.inputs["propeller"]  # climbing takes more thrust
+
+
+# --- linearisation --------------------------------------------------------------------------------
+
+
+def test_linear_model_predicts_the_elevator_step_response_within_5_percent() -> None:
+    doc = Document.load(SAMPLE_GLIDER)
+    sim = Simulation(doc, planar=True)
+    point = trim(sim)
+    lin = linearise(sim, point, inputs=["elevator_joint"], method="discrete")
+    assert lin.step_check < 1e-4
+    # the simulator's linear model and the physics' agree on the rigid-body modes
+    physics = linearise(sim, point, inputs=["elevator_joint"])
+    simulated = {m.name: m.eigenvalue for m in modes(sim, lin, point.speed_mps)}
+    for m in modes(sim, physics, point.speed_mps):
+        if m.name in ("phugoid", "short period"):
+            assert simulated[m.name] == pytest.approx(m.eigenvalue, rel=0.01)
+    du = np.array([math.radians(0.2)])
+    linear = lin.response(du, 2.0, sim.dt_s)
+    sim.reset(point.state)
+    u = np.array([point.inputs[n] for n in sim.input_names])
+    u[sim.input_names.index("elevator_joint")] += du[0]
+    n = len(sim.position_names)
+    rows = []
+    for _ in range(2000):
+        sim.step(u)
+        s = sim.state
+        rows.append(np.concatenate([s.q, s.v]) - lin.x0)
+    nonlinear = np.array(rows)
+    for i, label in ((2, "pitch"), (n, "vertical speed"), (n + 1, "forward speed"), (n + 2, "pitch rate")):
+        scale = np.max(np.abs(nonlinear[:, i]))
+        err = np.max(np.abs(nonlinear[:, i] - linear[1:, i]))
+        assert err <= 0.05 * scale, f"{label}: error {err:.3g} against a response of {scale:.3g}"
+
+
+def test_modes_of_the_sample_glider() -> None:
+    sim = Simulation(Document.load(SAMPLE_GLIDER), planar=True)
+    point = trim(sim)
+    found = {m.name: m for m in modes(sim, linearise(sim, point), point.speed_mps)}
+    phugoid, short = found["phugoid"], found["short period"]
+    assert phugoid.stable and short.stable
+    assert short.natural_frequency_radps > 3 * phugoid.natural_frequency_radps
+    # Lanchester's phugoid: ω ≈ √2 g / V for a lightly damped glide
+    assert phugoid.natural_frequency_radps == pytest.approx(math.sqrt(2) * 9.81 / point.speed_mps, rel=0.25)
+
+
+# --- LQR ------------------------------------------------------------------------------------------
+
+
+def test_lqr_brings_the_sample_plane_back_from_a_5_degree_pitch_disturbance() -> None:
+    sim = Simulation(Document.load(SAMPLE_PLANE), planar=True)
+    point = trim(sim, gamma_rad=0.0)
+    lin = linearise(sim, point)
+    controller = lqr(sim, lin)
+    state = point.state.copy()
+    state.q[2] -= math.radians(5)  # 5° nose up (URDF pitch is nose down)
+    sim.reset(state)
+    sim.run(3.0, controller)
+    assert abs(sim.state.q[2] + point.pitch_rad) < math.radians(0.5)

@@ -1,0 +1,36 @@
+"""Will it fly? Mass properties, static stability, trim, linearisation, modes and LQR.
+
+Layer: ``flight → dynamics → aero → model``; the studio and the CLI call it.
+
+Example::
+
+    from wingstudio.dynamics import Simulation
+    from wingstudio.flight import trim, linearise, modes
+    sim = Simulation(Document.load("sample_models/glider/glider.urdf"), planar=True)
+    point = trim(sim)                       # the glider's natural glide (elevator free, γ free)
+    lin = linearise(sim, point)
+    for m in modes(sim, lin, point.speed_mps):
+        print(m.line())
+"""
+
+from .linear import LinearModel, LQRController, Mode, linearise, lqr, modes
+from .mass import MassProperties, body_poses, mass_properties
+from .stability import StaticStability, static_stability
+from .trim import TrimError, TrimPoint, trim
+
+__all__ = [
+    "LQRController",
+    "LinearModel",
+    "MassProperties",
+    "Mode",
+    "StaticStability",
+    "TrimError",
+    "TrimPoint",
+    "body_poses",
+    "linearise",
+    "lqr",
+    "mass_properties",
+    "modes",
+    "static_stability",
+    "trim",
+]

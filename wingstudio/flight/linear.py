@@ -1,0 +1,264 @@
+"""Linearisation about a trim point, longitudinal modes, and an LQR controller the simulator flies.
+
+The state is the planar simulation's full state ``x = [q, v]`` (root z, x, pitch, then each moving
+joint; then their rates), so ``ẋ = [v, v̇(q, v, u)]`` with v̇ from DART's forward dynamics
+(``method="continuous"``: the physics). ``method="discrete"`` differentiates the simulator's own
+step map ``x_{k+1} = Φ(x_k, u)`` instead and converts it to continuous time with a matrix logarithm
+(zero-order hold): its A and B reproduce the time-stepped simulation exactly at the sample times,
+fast servo transients included, where the semi-implicit integrator departs from the physics.
+A and B are central differences; the step is checked by repeating the differences with a step ten
+times larger and reporting the relative change of A (a few 1e-4 or less means the step is fine).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import solve_continuous_are
+
+from wingstudio.dynamics import Simulation, State
+
+from .trim import TrimPoint
+
+
+@dataclass
+class LinearModel:
+    A: np.ndarray
+    B: np.ndarray
+    x_names: list[str]
+    u_names: list[str]
+    x0: np.ndarray
+    u0: np.ndarray
+    step_check: float  # ‖A(h) − A(10h)‖ / ‖A(h)‖
+
+    def response(self, du: np.ndarray, duration_s: float, dt_s: float = 1e-3) -> np.ndarray:
+        """States (rows) of the linear model after a constant input step ``du``, from trim."""
+        from scipy.linalg import expm
+
+        n = len(self.x0)
+        M = np.zeros((n + len(du), n + len(du)))
+        M[:n, :n], M[:n, n:] = self.A, self.B
+        Phi = expm(M * dt_s)
+        z = np.concatenate([np.zeros(n), du])
+        out = [z[:n].copy()]
+        for _ in range(int(round(duration_s / dt_s))):
+            z = Phi @ z
+            out.append(z[:n].copy())
+        return np.array(out)
+
+
+@dataclass
+class Mode:
+    name: str
+    eigenvalue: complex
+    natural_frequency_radps: float
+    damping_ratio: float
+    period_s: float  # inf for a real mode
+    time_to_half_or_double_s: float  # halving when stable, doubling when unstable
+
+    @property
+    def stable(self) -> bool:
+        return self.eigenvalue.real < 0
+
+    def line(self) -> str:
+        lam = self.eigenvalue
+        kind = "halves" if self.stable else "DOUBLES"
+        period = f"period {self.period_s:.3g} s, " if math.isfinite(self.period_s) else "real, "
+        return (
+            f"{self.name:<13s} λ = {lam.real:+.4g} {lam.imag:+.4g}j  "
+            f"ωn {self.natural_frequency_radps:.4g} rad/s, "
+            f"ζ {self.damping_ratio:+.3f}, {period}{kind} in {self.time_to_half_or_double_s:.3g} s"
+        )
+
+
+def state_vector(state: State) -> np.ndarray:
+    return np.concatenate([state.q, state.v])
+
+
+def _derivative(sim: Simulation, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    n = len(x) // 2
+    state = State(0.0, x[:n].copy(), x[n:].copy())
+    return np.concatenate([x[n:], sim.accelerations(state, u)])
+
+
+def _step_map(sim: Simulation, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    n = len(x) // 2
+    sim.set_state(State(0.0, x[:n].copy(), x[n:].copy()))
+    sim.step(u)
+    s = sim.state
+    return np.concatenate([s.q, s.v])
+
+
+def linearise(
+    sim: Simulation,
+    point: TrimPoint,
+    inputs: Sequence[str] | None = None,
+    h: float = 1e-6,
+    method: str = "continuous",
+) -> LinearModel:
+    """A and B of the planar simulation about ``point``; B's columns are the named inputs
+    (default: those the trim solved for, else all). ``method`` is ``continuous`` (forward
+    dynamics) or ``discrete`` (the simulator's step map, see the module docstring)."""
+    if method not in ("continuous", "discrete"):
+        raise ValueError(f"method must be 'continuous' or 'discrete', not {method!r}")
+    x0 = state_vector(point.state)
+    u0 = np.array([point.inputs[n] for n in sim.input_names])
+    trimmed = [n[len("input:") :] for n in point.free if n.startswith("input:")]
+    names = list(inputs) if inputs is not None else (trimmed or list(sim.input_names))
+    cols = [sim.input_names.index(n) for n in names]
+    f = _derivative if method == "continuous" else _step_map
+    if method == "discrete":
+        h = max(h, 1e-5)  # the step map is a difference of states: keep clear of round-off
+
+    def jac(step: float) -> tuple[np.ndarray, np.ndarray]:
+        A = np.zeros((len(x0), len(x0)))
+        for i in range(len(x0)):
+            d = step * max(1.0, abs(x0[i]))
+            e = np.zeros_like(x0)
+            e[i] = d
+            A[:, i] = (f(sim, x0 + e, u0) - f(sim, x0 - e, u0)) / (2 * d)
+        B = np.zeros((len(x0), len(cols)))
+        for k, j in enumerate(cols):
+            d = step * max(1.0, abs(u0[j]))
+            e = np.zeros_like(u0)
+            e[j] = d
+            B[:, k] = (f(sim, x0, u0 + e) - f(sim, x0, u0 - e)) / (2 * d)
+        return (A, B) if method == "continuous" else _continuous(A, B, sim.dt_s)
+
+    A, B = jac(h)
+    A10, _ = jac(10 * h)
+    sim.set_state(point.state)
+    check = float(np.linalg.norm(A - A10) / max(np.linalg.norm(A), 1e-300))
+    x_names = [*sim.position_names, *sim.velocity_names]
+    return LinearModel(A, B, x_names, names, x0, u0, check)
+
+
+def _continuous(A_d: np.ndarray, B_d: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The continuous (A, B) whose zero-order-hold discretisation at ``dt_s`` is (A_d, B_d)."""
+    from scipy.linalg import logm
+
+    n, m = B_d.shape
+    M = np.eye(n + m)
+    M[:n, :n], M[:n, n:] = A_d, B_d
+    L = np.real(logm(M)) / dt_s
+    return L[:n, :n], L[:n, n:]
+
+
+def _rigid_indices(sim: Simulation) -> tuple[list[int], list[int]]:
+    """(rigid-body states, joint states) of the planar state vector."""
+    n = len(sim.position_names)
+    rigid = [0, 1, 2, n, n + 1, n + 2]
+    joints = [i for i in range(2 * n) if i not in rigid]
+    return rigid, joints
+
+
+def modes(sim: Simulation, lin: LinearModel, speed_mps: float) -> list[Mode]:
+    """The longitudinal modes: short period and phugoid (plus any servo modes, named so).
+
+    Root x and z do not enter the dynamics (uniform air) and give zero eigenvalues, skipped.
+    States are scaled (velocities by the speed) before eigenvectors are compared.
+    """
+    n = len(sim.position_names)
+    keep = [i for i in range(2 * n) if i not in (0, 1)]  # drop z and x positions
+    A = lin.A[np.ix_(keep, keep)]
+    scale = np.ones(len(keep))
+    for k, i in enumerate(keep):
+        if i in (n, n + 1):
+            scale[k] = 1.0 / speed_mps
+    lam, vec = np.linalg.eig(A)
+    rigid, joints = _rigid_indices(sim)
+    rigid_k = [k for k, i in enumerate(keep) if i in rigid]
+    out: list[Mode] = []
+    seen = set()
+    order = np.argsort(np.abs(lam))
+    for idx in order:
+        value = complex(lam[idx])
+        if abs(value) < 1e-7 or value.imag < -1e-12:
+            continue
+        key = (round(value.real, 9), round(abs(value.imag), 9))
+        if key in seen:
+            continue
+        seen.add(key)
+        v = np.abs(vec[:, idx] * scale)
+        share = float(np.sum(v[rigid_k] ** 2) / max(np.sum(v**2), 1e-300))
+        wn = abs(value)
+        zeta = -value.real / wn
+        period = 2 * math.pi / value.imag if value.imag > 1e-9 else math.inf
+        t = math.log(2) / abs(value.real) if value.real != 0 else math.inf
+        out.append(Mode("rigid" if share > 0.5 else "servo", value, wn, zeta, period, t))
+    rigid_modes = [m for m in out if m.name == "rigid"]
+    if rigid_modes:
+        rigid_modes[0].name = "phugoid"
+        rigid_modes[-1].name = "short period" if len(rigid_modes) > 1 else rigid_modes[-1].name
+        for m in rigid_modes[1:-1]:
+            m.name = "pitch/heave"
+    return out
+
+
+@dataclass
+class LQRController:
+    """u = u0 − K (x_r − x_r0) on the rigid-body states (pitch, the root's velocity, pitch rate),
+    clamped to the inputs' limits; the other inputs stay at trim."""
+
+    K: np.ndarray
+    x0: np.ndarray
+    u0: np.ndarray
+    columns: list[int]
+    states: list[int]
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def __call__(self, sim: Simulation) -> np.ndarray:
+        s = sim.state
+        x = np.concatenate([s.q, s.v])[self.states]
+        u = self.u0.copy()
+        u[self.columns] = np.clip(
+            self.u0[self.columns] - self.K @ (x - self.x0[self.states]),
+            self.lower[self.columns],
+            self.upper[self.columns],
+        )
+        return u
+
+
+def reduced_model(sim: Simulation, lin: LinearModel) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """(A, B, states) of the rigid-body motion with the servoed joints residualised (their fast
+    dynamics set to equilibrium: a singular perturbation), root x and z dropped."""
+    n = len(sim.position_names)
+    rigid = [2, n, n + 1, n + 2]  # pitch, vertical and forward speed, pitch rate
+    fast = [i for i in range(2 * n) if i not in (0, 1, *rigid)]
+    A, B = lin.A, lin.B
+    if not fast:
+        return A[np.ix_(rigid, rigid)], B[rigid], rigid
+    A_ff_inv = np.linalg.inv(A[np.ix_(fast, fast)])
+    A_red = A[np.ix_(rigid, rigid)] - A[np.ix_(rigid, fast)] @ A_ff_inv @ A[np.ix_(fast, rigid)]
+    B_red = B[rigid] - A[np.ix_(rigid, fast)] @ A_ff_inv @ B[fast]
+    return A_red, B_red, rigid
+
+
+def lqr(
+    sim: Simulation,
+    lin: LinearModel,
+    q_pitch: float = 100.0,
+    q_rate: float = 1.0,
+    q_speed: float = 1.0,
+    r: float = 1.0,
+) -> LQRController:
+    """An LQR about the trim point on the rigid-body states (see :func:`reduced_model`), with
+    the inputs of ``lin`` (by default those the trim solved for: pitch control and thrust).
+    Q weights pitch (rad), pitch rate (rad/s) and each velocity component (m/s) as given; each
+    input costs ``r`` over the square of half its range (1 for an unbounded input)."""
+    A, B, states = reduced_model(sim, lin)
+    n = len(sim.position_names)
+    Q = np.diag([{2: q_pitch, n + 2: q_rate}.get(i, q_speed) for i in states])
+    cols = [sim.input_names.index(u) for u in lin.u_names]
+    lower, upper = sim.input_limits()
+    span = [
+        hi - lo if math.isfinite(hi - lo) else 2.0 for lo, hi in zip(lower[cols], upper[cols], strict=True)
+    ]
+    R = np.diag([r / (0.5 * s) ** 2 for s in span])
+    P = solve_continuous_are(A, B, Q, R)
+    K = np.linalg.solve(R, B.T @ P)
+    return LQRController(K, lin.x0, lin.u0.copy(), cols, states, lower, upper)

@@ -1,0 +1,246 @@
+"""Longitudinal trim: the steady, wings-level flight in which every generalised acceleration of
+the simulated aircraft is zero.
+
+The equations are the simulator's own (a planar x-z DART model of the aircraft with its wings,
+thrust and servoed joints), so a simulation started at a trim point stays there. Unknowns are the
+speed V (m/s), the flight-path angle γ (rad, climb positive), the pitch attitude θ (rad, nose up
+positive: the URDF pitch is −θ), every moving joint's position (a servoed surface deflects under
+its hinge moment), and the inputs the caller leaves free (by default the pitch control and, on a
+powered model, the thrust). There are 3 + n_joints equations; the caller fixes as many quantities
+as make the count match (``speed_mps``, ``gamma_rad``, or inputs by name), and :func:`trim` says
+which are missing or extra.
+
+The angle of attack reported is the root link's: α = θ − γ (its x axis against the flight path).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from wingstudio.dynamics import Simulation, State
+
+G = 9.81
+
+
+class TrimError(ValueError):
+    """No trim exists for the given conditions (or it was not found); the message says why."""
+
+
+@dataclass
+class TrimPoint:
+    speed_mps: float
+    gamma_rad: float
+    pitch_rad: float  # nose up positive
+    alpha_rad: float
+    inputs: dict[str, float]
+    joint_positions: dict[str, float]
+    state: State  # the planar simulation state
+    residual: float  # the largest |acceleration| left, scaled (m/s² and rad/s² times c_ref)
+    wing_alpha_rad: dict[str, float] = field(default_factory=dict)
+    free: list[str] = field(default_factory=list)
+
+    @property
+    def glide_ratio(self) -> float:
+        return math.inf if abs(self.gamma_rad) < 1e-12 else -1.0 / math.tan(self.gamma_rad)
+
+    def lines(self) -> list[str]:
+        out = [
+            f"speed            {self.speed_mps:.3f} m/s",
+            f"flight path γ    {math.degrees(self.gamma_rad):+.3f} deg"
+            + (f"  (glide ratio {self.glide_ratio:.2f})" if self.gamma_rad < -1e-9 else ""),
+            f"pitch θ          {math.degrees(self.pitch_rad):+.3f} deg (nose up +)",
+            f"root α           {math.degrees(self.alpha_rad):+.3f} deg",
+        ]
+        out += [f"input {k:<12s} {v:+.5g}" for k, v in self.inputs.items()]
+        out += [f"joint {k:<12s} {math.degrees(v):+.3f} deg" for k, v in self.joint_positions.items()]
+        out += [f"wing {k:<13s} α {math.degrees(v):+.3f} deg" for k, v in self.wing_alpha_rad.items()]
+        out.append(f"free: {', '.join(self.free)}; largest residual {self.residual:.2e}")
+        return out
+
+
+def pitch_input(sim: Simulation) -> str | None:
+    """The input that controls pitch: a joint input named like an elevator, else the joint input
+    with the largest pitching effect."""
+    joints = [c.name for c in sim.model.inputs if c.kind in ("joint", "control_surface")]
+    named = [n for n in joints if "elev" in n.lower()]
+    if named:
+        return named[0]
+    return (
+        joints[0]
+        if len(joints) == 1
+        else (max(joints, key=lambda n: _pitch_effect(sim, n)) if joints else None)
+    )
+
+
+def _pitch_effect(sim: Simulation, name: str) -> float:
+    i = sim.input_names.index(name)
+    s0 = sim.initial_state(
+        speed_mps=sim.model.wings[0].element.nominal_speed_mps if sim.model.wings else 10.0
+    )
+    u = np.zeros(len(sim.input_names))
+    u[i] = 0.05
+    a_plus = sim.accelerations(s0, u)
+    u[i] = -0.05
+    a_minus = sim.accelerations(s0, u)
+    return abs(float(a_plus[2] - a_minus[2]))
+
+
+def thrust_input(sim: Simulation) -> str | None:
+    return next((c.name for c in sim.model.inputs if c.kind in ("thrust", "propellor")), None)
+
+
+def _state(sim: Simulation, V: float, gamma: float, theta: float, joints: dict[str, float]) -> State:
+    return sim.initial_state(
+        v_WB_W_mps=(V * math.cos(gamma), 0.0, V * math.sin(gamma)),
+        rpy_rad=(0.0, -theta, 0.0),
+        joint_positions=joints,
+    )
+
+
+def trim(
+    sim: Simulation,
+    *,
+    speed_mps: float | None = None,
+    gamma_rad: float | None = None,
+    inputs: Mapping[str, float] | None = None,
+    guess_speed_mps: float | None = None,
+) -> TrimPoint:
+    """Find the trim of a planar simulation (see the module docstring).
+
+    ``inputs`` fixes inputs by name; the rest of the pitch control and thrust are free. Inputs that
+    are neither fixed nor the pitch control or thrust stay at 0 (wing panels, rudder).
+    """
+    if not sim.planar:
+        raise TrimError("trim works on the planar (x-z) simulation: build Simulation(model, planar=True)")
+    fixed_inputs = dict(inputs or {})
+    for name in fixed_inputs:
+        if name not in sim.input_names:
+            raise TrimError(f"no input named {name!r}; inputs: {', '.join(sim.input_names)}")
+    joint_names = [j.name for j in sim.model.joints]
+    joint_keys = [f"joint:{n}" for n in joint_names]
+    n_eq = 3 + len(joint_names)
+    free = ["theta", *joint_keys]
+    if gamma_rad is None:
+        free.insert(0, "gamma")
+    if speed_mps is None:
+        free.insert(0, "speed")
+    free += [
+        f"input:{n}" for n in (pitch_input(sim), thrust_input(sim)) if n is not None and n not in fixed_inputs
+    ]
+    wings = [w.element for w in sim.model.wings]
+    main_wing = max(wings, key=lambda w: w.area_m2) if wings else None
+    # too many unknowns: fly at the main wing's nominal speed, then level
+    if len(free) > n_eq and "speed" in free:
+        free.remove("speed")
+        speed_mps = guess_speed_mps or (main_wing.nominal_speed_mps if main_wing else 10.0)
+    if len(free) > n_eq and "gamma" in free:
+        free.remove("gamma")
+        gamma_rad = 0.0
+    if len(free) != n_eq:
+        raise TrimError(
+            f"trim needs {n_eq} unknowns for {n_eq} equations but has {len(free)} ({', '.join(free)}): "
+            "leave the speed or the flight-path angle free, or free an input"
+        )
+    lows, highs = sim.input_limits()
+    lower = dict(zip(sim.input_names, lows, strict=True))
+    upper = dict(zip(sim.input_names, highs, strict=True))
+    V0 = guess_speed_mps or speed_mps or (main_wing.nominal_speed_mps if main_wing else 10.0)
+    c_ref = max((w.chord_m for w in wings), default=0.1)
+    x0, lo, hi = [], [], []
+    for name in free:
+        if name == "speed":
+            x0.append(V0), lo.append(0.2 * V0), hi.append(5.0 * V0)
+        elif name == "gamma":
+            x0.append(-0.05 if thrust_input(sim) is None else 0.0), lo.append(-1.2), hi.append(1.2)
+        elif name == "theta":
+            x0.append(0.03), lo.append(-1.2), hi.append(1.2)
+        elif name.startswith("joint:"):
+            j = next(j for j in sim.model.joints if j.name == name[6:])
+            x0.append(0.0), lo.append(max(j.lower, -1.5)), hi.append(min(j.upper, 1.5))
+        else:
+            a, b = max(lower[name[6:]], -1e6), min(upper[name[6:]], 1e6)
+            mid = 0.5 * (a + b) if name[6:] == thrust_input(sim) else 0.0
+            x0.append(min(max(mid, a), b)), lo.append(a), hi.append(b)
+    x0 = np.clip(np.array(x0, float), np.array(lo) + 1e-9, np.array(hi) - 1e-9)
+
+    def unpack(x: np.ndarray):
+        vals = dict(zip(free, x, strict=True))
+        V = vals.get("speed", speed_mps)
+        gamma = vals.get("gamma", gamma_rad)
+        joints = {n: float(vals.get(f"joint:{n}", 0.0)) for n in joint_names}
+        u = np.zeros(len(sim.input_names))
+        for k, name in enumerate(sim.input_names):
+            u[k] = fixed_inputs.get(name, vals.get(f"input:{name}", 0.0))
+        return float(V), float(gamma), float(vals["theta"]), joints, u
+
+    scale = np.ones(n_eq)
+    scale[2] = c_ref  # angular acceleration times a length: comparable with m/s²
+    scale[3:] = c_ref * 0.01  # joints: small hinge arms, light surfaces
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        V, gamma, theta, joints, u = unpack(x)
+        return sim.accelerations(_state(sim, V, gamma, theta, joints), u) * scale / G
+
+    best = None
+    for guess in (x0, *_restarts(x0, free, lo, hi)):
+        sol = least_squares(
+            residual, guess, bounds=(lo, hi), xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=400
+        )
+        if best is None or sol.cost < best.cost:
+            best = sol
+        if np.max(np.abs(sol.fun)) < 1e-8:
+            break
+    V, gamma, theta, joints, u = unpack(best.x)
+    worst = float(np.max(np.abs(best.fun)))
+    if worst > 1e-6:
+        at_bounds = [
+            n
+            for n, x, a, b in zip(free, best.x, lo, hi, strict=True)
+            if min(x - a, b - x) < 1e-6 * (1 + abs(x))
+        ]
+        why = f"the best found leaves an acceleration of {worst * G:.3g} m/s²"
+        if at_bounds:
+            why += f"; at their limits: {', '.join(at_bounds)} (a larger deflection or thrust is needed)"
+        alpha = theta - gamma
+        stalled = [
+            w.name for w in wings if abs(alpha) > math.radians(w.stall_angle_deg) and w.stall_angle_deg < 180
+        ]
+        if stalled:
+            why += f"; there α = {math.degrees(alpha):.1f}°, past the stall of {', '.join(stalled)}"
+        raise TrimError(f"no trim for {sim.model.name!r}: {why}")
+    state = _state(sim, V, gamma, theta, joints)
+    sim.set_state(state)
+    sim.set_input(u)
+    flow = sim.wing_flow()
+    return TrimPoint(
+        V,
+        gamma,
+        theta,
+        theta - gamma,
+        dict(zip(sim.input_names, map(float, u), strict=True)),
+        joints,
+        state,
+        worst,
+        {k: a for k, (a, _) in flow.items()},
+        free,
+    )
+
+
+def _restarts(x0: np.ndarray, free: list[str], lo: list[float], hi: list[float]) -> list[np.ndarray]:
+    out = []
+    for k, (speed_f, theta) in enumerate(((0.7, 0.1), (1.4, 0.0), (1.0, 0.2), (2.0, -0.05))):
+        x = x0.copy()
+        for i, name in enumerate(free):
+            if name == "speed":
+                x[i] = x0[i] * speed_f
+            elif name == "theta":
+                x[i] = theta
+            elif name == "gamma":
+                x[i] = -0.02 * (k + 1)
+        out.append(np.clip(x, np.array(lo) + 1e-9, np.array(hi) - 1e-9))
+    return out
