@@ -71,3 +71,11 @@ def test_bad_input_syntax_is_explained() -> None:
 def test_missing_file_is_an_error(tmp_path, capsys) -> None:
     assert simulate_main(parse([str(tmp_path / "nope.urdf")])) == 2
     assert "error" in capsys.readouterr().err
+
+
+def test_a_parser_that_already_has_the_model_positional_keeps_one() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("model", help="URDF file")
+    add_simulate_arguments(parser)
+    assert [a.dest for a in parser._actions].count("model") == 1
+    assert parser.parse_args(["m.urdf", "--planar"]).model == "m.urdf"

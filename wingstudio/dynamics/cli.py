@@ -28,8 +28,10 @@ __all__ = ["FlightSummary", "add_simulate_arguments", "parse_inputs", "simulate_
 
 
 def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
-    """Register the ``simulate`` options on ``parser``."""
-    parser.add_argument("model", help="URDF file of the aircraft")
+    """Register the ``simulate`` options on ``parser`` (and the ``model`` positional, unless the
+    main CLI's sub-command already has one)."""
+    if not any(action.dest == "model" for action in parser._actions):
+        parser.add_argument("model", help="URDF file of the aircraft")
     parser.add_argument("--duration", type=float, default=3.0, help="flight time (s), default 3")
     parser.add_argument("--speed", type=float, default=7.0,
                         help="initial speed along +x (m/s), default 7")
@@ -94,7 +96,7 @@ def simulate_main(args: argparse.Namespace) -> int:
 
     try:
         inputs = parse_inputs(args.input or [])
-        doc = Document.load(args.model)
+        doc = Document.load(args.model, allow_outside=getattr(args, "allow_outside", False))
         for problem in doc.problems:
             if problem.severity in ("error", "warning"):
                 print(problem, file=sys.stderr)
