@@ -143,8 +143,10 @@ def test_trim_reports_impossible_requests() -> None:
     sim = Simulation(Document.load(SAMPLE_GLIDER), planar=True)
     with pytest.raises(TrimError, match="unknowns"):
         trim(sim, speed_mps=7.0, gamma_rad=-0.1)  # a glider cannot hold both
-    with pytest.raises(TrimError, match="limits|acceleration"):
+    with pytest.raises(TrimError, match="needs thrust"):
         trim(sim, gamma_rad=0.0)  # level flight without thrust
+    with pytest.raises(TrimError, match="limits"):
+        trim(sim, speed_mps=2.0)  # far below the stall speed: the elevator cannot hold it
     with pytest.raises(TrimError, match="planar"):
         trim(Simulation(Document.load(SAMPLE_GLIDER)))
 
@@ -215,3 +217,16 @@ def test_lqr_brings_the_sample_plane_back_from_a_5_degree_pitch_disturbance() ->
     sim.reset(state)
     sim.run(3.0, controller)
     assert abs(sim.state.q[2] + point.pitch_rad) < math.radians(0.5)
+
+
+def test_trim_and_modes_commands(capsys) -> None:
+    from wingstudio.cli import main
+
+    assert main(["trim", str(SAMPLE_GLIDER)]) == 0
+    out = capsys.readouterr().out
+    assert "static margin" in out and "glide ratio" in out and "elevator_joint" in out
+    assert main(["modes", str(SAMPLE_PLANE), "--gamma-deg", "0"]) == 0
+    out = capsys.readouterr().out
+    assert "phugoid" in out and "short period" in out
+    assert main(["trim", str(SAMPLE_GLIDER), "--gamma-deg", "0"]) == 1
+    assert "needs thrust" in capsys.readouterr().err

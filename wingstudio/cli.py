@@ -201,6 +201,67 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _trim_point(args: argparse.Namespace):
+    from .dynamics import Simulation
+    from .flight import trim
+
+    doc = _load(args.model, args.allow_outside)
+    fixed = {}
+    for item in args.input or []:
+        name, _, value = item.partition("=")
+        fixed[name] = float(value)
+    sim = Simulation(doc, planar=True)
+    gamma = math.radians(args.gamma_deg) if args.gamma_deg is not None else None
+    return doc, sim, trim(sim, speed_mps=args.speed, gamma_rad=gamma, inputs=fixed)
+
+
+def _stability_lines(doc: Document) -> list[str]:
+    from .flight import mass_properties, static_stability
+
+    props = mass_properties(doc)
+    design = static_stability(doc)
+    simulated = static_stability(doc, downwash=False)
+    cg = props.p_RoCm_R
+    return [
+        f"mass             {props.mass_kg:.4g} kg",
+        f"centre of mass   ({cg[0]:+.4f}, {cg[1]:+.4f}, {cg[2]:+.4f}) m in the root frame",
+        f"neutral point    x = {design.x_np_m:+.4f} m (with downwash estimate), static margin "
+        f"{design.static_margin_percent:.1f} % of c_ref {design.c_ref_m:.4g} m",
+        f"                 x = {simulated.x_np_m:+.4f} m (as simulated, no downwash), static margin "
+        f"{simulated.static_margin_percent:.1f} %",
+    ]
+
+
+def cmd_trim(args: argparse.Namespace) -> int:
+    from .flight import TrimError
+
+    try:
+        doc, _, point = _trim_point(args)
+    except TrimError as exc:
+        print(f"error: {args.model}: {exc}", file=sys.stderr)
+        return 1
+    print("\n".join(_stability_lines(doc) + ["", "trim (planar, x forward, z up):"] + point.lines()))
+    return 0
+
+
+def cmd_modes(args: argparse.Namespace) -> int:
+    from .flight import TrimError, linearise, modes
+
+    try:
+        doc, sim, point = _trim_point(args)
+    except TrimError as exc:
+        print(f"error: {args.model}: {exc}", file=sys.stderr)
+        return 1
+    lin = linearise(sim, point)
+    print(
+        f"about the trim at {point.speed_mps:.3f} m/s, γ {math.degrees(point.gamma_rad):+.2f} deg "
+        f"(step check {lin.step_check:.1e}):"
+    )
+    for m in modes(sim, lin, point.speed_mps):
+        print("  " + m.line())
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="wingstudio", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -242,6 +303,16 @@ def build_parser() -> argparse.ArgumentParser:
         add_simulate_arguments = None
     if add_simulate_arguments is not None:
         add_simulate_arguments(sp)
+    for name, help_, fn in (
+        ("trim", "mass properties, neutral point and the trim state", cmd_trim),
+        ("modes", "linearise about trim: short period and phugoid", cmd_modes),
+    ):
+        sp = model_cmd(name, help_, fn)
+        sp.add_argument("--gamma-deg", type=float, help="flight-path angle (0 level, negative gliding)")
+        sp.add_argument(
+            "--speed", type=float, help="airspeed in m/s (default: the main wing's nominal speed)"
+        )
+        sp.add_argument("--input", action="append", metavar="NAME=VALUE", help="fix an input at a value")
     sp = model_cmd("serve", "start the studio in the browser", cmd_serve, model_default=True)
     sp.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     sp.add_argument("--port", type=int, default=8080)

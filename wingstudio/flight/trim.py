@@ -121,6 +121,12 @@ def trim(
     for name in fixed_inputs:
         if name not in sim.input_names:
             raise TrimError(f"no input named {name!r}; inputs: {', '.join(sim.input_names)}")
+    thrust = thrust_input(sim)
+    if gamma_rad is not None and gamma_rad >= 0 and (thrust is None or fixed_inputs.get(thrust, 1.0) == 0.0):
+        raise TrimError(
+            f"no trim for {sim.model.name!r}: level or climbing flight (γ ≥ 0) needs thrust, "
+            "and this model has none (or it is fixed at 0); give a negative flight-path angle"
+        )
     joint_names = [j.name for j in sim.model.joints]
     joint_keys = [f"joint:{n}" for n in joint_names]
     n_eq = 3 + len(joint_names)
