@@ -144,8 +144,9 @@ def lift_drag_W(force_W: np.ndarray, R_WW: np.ndarray, alpha_rad: float
 class Frame:
     """What one drawing shows, taken from the simulation in the worker thread.
 
-    ``X_WB`` by body name; ``arrows`` as (start point, force (N), rgb); ``wings`` as
-    ``(name, p_WE, alpha_rad, airspeed_mps)``.
+    ``X_WB`` by body name; ``arrows`` as (start point, force (N), rgb): lift then drag of every
+    wing in the model's order, then every thruster's force; ``wings`` as ``(name, p_WE,
+    alpha_rad, airspeed_mps)``.
     """
 
     t_s: float
@@ -299,11 +300,12 @@ class LiveScene:
                 handle.visible = not flying
 
     def _draw_arrows(self, frame: Frame, arrow_m_per_n: float) -> None:
-        kept = [(p, f, rgb) for p, f, rgb in frame.arrows if float(f @ f) > 1e-12]
-        if not kept:
-            kept = [(np.zeros(3), np.zeros(3), LIFT_RGB)]
-        points = np.array([[p, p + arrow_m_per_n * f] for p, f, _ in kept], dtype=np.float32)
-        colors = np.array([rgb for _, _, rgb in kept], dtype=np.uint8)
+        """One arrows node, in :class:`Frame` order: lift and drag of each wing, then thrust."""
+        if not frame.arrows:
+            return
+        points = np.array([[p, p + arrow_m_per_n * f] for p, f, _ in frame.arrows],
+                          dtype=np.float32)
+        colors = np.array([rgb for _, _, rgb in frame.arrows], dtype=np.uint8)
         if self._arrows is None or len(self._arrows.points) != len(points):
             if self._arrows is not None:
                 self._arrows.remove()
@@ -449,6 +451,7 @@ class LivePanel:
             self._pause_button = gui.add_button("Pause")
             self._step_button = gui.add_button("Step (one time step)")
             self._reset_button = gui.add_button("Reset")
+            self._pause_at = gui.add_number("pause at t (s, 0 = never)", 0.0, min=0.0, step=0.1)
             self._factor = gui.add_slider("speed (× real time)", 0.1, 4.0, 0.1, 1.0)
             self._arrow_scale = gui.add_slider("arrow scale (×)", 0.1, 10.0, 0.1, 1.0)
             self._follow = gui.add_checkbox("follow camera", True)
@@ -519,7 +522,7 @@ class LivePanel:
             self._notify("Download CSV", "nothing recorded yet: press Play first", event.client)
             return
         name = f"{self.session.doc.name}-flight.csv"
-        event.client.send_file_download(name, data)
+        event.client.send_file_download(name, data, save_immediately=True)
 
     def _notify(self, title: str, body: str, client: viser.ClientHandle | None = None,
                 color: str = "blue") -> None:
@@ -677,6 +680,10 @@ class LivePanel:
         exact = seconds / sim.dt_s + self._carry_steps
         steps = int(exact)
         self._carry_steps = exact - steps
+        pause_at = float(self._pause_at.value)
+        crossing = sim.time_s < pause_at - 0.5 * sim.dt_s
+        if crossing:
+            steps = min(steps, round((pause_at - sim.time_s) / sim.dt_s))
         inputs = self._take_inputs()
         u = None if inputs is None else {k: v for k, v in inputs.items() if k in sim.input_names}
         contacts = sim.built.world.getLastCollisionResult
@@ -696,6 +703,9 @@ class LivePanel:
                     return
         except DivergenceError as exc:
             self._stop("diverged", f"{exc}. Press Reset to start again.")
+            return
+        if crossing and sim.time_s >= pause_at - 0.5 * sim.dt_s:
+            self._pause()
 
     def _stop(self, what: str, detail: str) -> None:
         assert self.sim is not None and self.recorder is not None

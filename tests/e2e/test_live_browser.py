@@ -1,0 +1,174 @@
+"""The Simulate panel in headless Chromium: fly the sample glider and plane like a user.
+
+Each test starts ``wingstudio serve`` on a copy of a sample model, drives the panel's fields,
+buttons and sliders, and checks what the page received (its websocket frames, decoded) and what
+it shows (the readout, the plots' legends, a downloaded CSV). Real DART, real browser.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import re
+import time
+
+import numpy as np
+import pytest
+
+from .conftest import ROOT
+from .test_studio_browser import open_studio, row_inputs, server_doc, wait_until
+from .viser_wire import WireLog
+
+pytestmark = pytest.mark.browser
+
+GLIDER = ROOT / "sample_models" / "glider" / "glider.urdf"
+PLANE = ROOT / "sample_models" / "plane" / "plane.urdf"
+READOUT = re.compile(r"t = (\d+\.\d+) s · height (-?\d+\.\d+) m · airspeed (\d+\.\d+) m/s")
+
+
+def open_live(browser, url: str):
+    """The studio page, with a log of every websocket frame it receives."""
+    wire = WireLog.listen(browser)
+    page = open_studio(browser, url)
+    page.get_by_text("Simulate", exact=True).scroll_into_view_if_needed()
+    return page, wire
+
+
+def readout(page) -> tuple[float, float, float]:
+    """(t s, height m, airspeed m/s) from the telemetry readout."""
+    text = page.get_by_text(READOUT).first.inner_text()
+    t, height, airspeed = READOUT.search(text).groups()
+    return float(t), float(height), float(airspeed)
+
+
+def set_field(page, label: str, value: str) -> None:
+    field = page.get_by_label(label)
+    field.fill(value)
+    field.press("Tab")
+
+
+def set_slider(page, label: str, value: str) -> None:
+    box = row_inputs(page, label).last
+    box.fill(value)
+    box.press("Enter")
+    time.sleep(0.3)
+
+
+def run_until(page, t_s: float, timeout_s: float = 60.0) -> None:
+    wait_until(lambda: readout(page)[0] >= t_s, timeout_s, f"simulated t ≥ {t_s} s")
+
+
+def plotted(page, title: str, series: str, fraction: float) -> float:
+    """The value a plot's legend shows with the cursor at ``fraction`` of its width."""
+    chart = page.locator(".uplot").filter(has=page.get_by_text(title, exact=True))
+    over = chart.locator(".u-over")
+    over.scroll_into_view_if_needed()
+    box = over.bounding_box()
+    assert box is not None
+    page.mouse.move(box["x"] + fraction * box["width"], box["y"] + box["height"] / 2)
+    time.sleep(0.3)
+    row = chart.locator("tr.u-series").filter(has=page.get_by_text(series, exact=True))
+    return float(row.locator(".u-value").inner_text())
+
+
+def arrows(wire: WireLog, since_s: float = 0.0) -> list[np.ndarray]:
+    """Every arrows array the page received, as (n_arrows, 2, 3)."""
+    return [np.asarray(p, dtype=float).reshape(-1, 2, 3)
+            for _, p in wire.updates("/live/arrows", "points", since_s)]
+
+
+def test_glider_flies_three_seconds_arrows_move_and_height_falls(
+    browser, model_copy, start_server, shot
+) -> None:
+    model = model_copy(GLIDER)
+    server = start_server(model)
+    page, wire = open_live(browser, server.url)
+    set_field(page, "initial height (m)", "30")
+    set_slider(page, "elevator_joint (deg)", "5.7")   # the glider's trim (sample_models/README)
+    set_field(page, "pause at t (s, 0 = never)", "3")
+    page.get_by_role("button", name="Play").click()
+    page.get_by_text("Flying.").wait_for(timeout=60_000)
+    run_until(page, 1.0)
+    shot(page, "01-flying")
+    page.get_by_text("Paused. t = 3.00 s").wait_for(timeout=60_000)
+    time.sleep(1.0)
+    shot(page, "02-paused-at-3s")
+
+    t, height, _ = readout(page)
+    assert t == pytest.approx(3.0, abs=1e-6)
+    drawn = arrows(wire)
+    assert len(drawn) >= 60, f"only {len(drawn)} arrow updates reached the page in ≥ 3 s"
+    assert drawn[0].shape == (4, 2, 3), "lift and drag of the wing and of the elevator"
+    lengths = [np.linalg.norm(a[:, 1] - a[:, 0], axis=1) for a in drawn]
+    assert lengths[-1][0] > 1e-3, "the wing's lift arrow has a length"
+    assert np.abs(lengths[-1] - lengths[0]).max() > 1e-3, "the arrows changed during the flight"
+    assert np.abs(drawn[-1][:, 0] - drawn[0][:, 0]).max() > 1.0, "they moved with the glider"
+    labels = [text for _, text in wire.updates("/live/labels/wing_force", "text")]
+    assert len(set(labels)) > 10 and labels[-1].startswith("wing_force: α")
+
+    start = plotted(page, "height above ground (m)", "height", 0.01)
+    end = plotted(page, "height above ground (m)", "height", 0.99)
+    assert start == pytest.approx(30.0, abs=0.5)
+    assert end < start - 2.0, (start, end)
+    assert end == pytest.approx(height, abs=0.5)
+    shot(page, "03-height-plot")
+
+    with page.expect_download() as download:
+        page.get_by_role("button", name="Download CSV").click()
+    rows = list(csv.DictReader(io.StringIO(download.value.path().read_text())))
+    assert float(rows[0]["z"]) == pytest.approx(30.0, abs=1e-6)
+    assert float(rows[-1]["t"]) == pytest.approx(3.0, abs=1e-6)
+    assert float(rows[-1]["z"]) == pytest.approx(height, abs=0.01)
+    assert "alpha_deg:wing_force" in rows[0]
+    page.close()
+
+
+def test_plane_thrust_raises_airspeed_then_edit_reset_play(
+    browser, model_copy, start_server, shot
+) -> None:
+    model = model_copy(PLANE)
+    server = start_server(model)
+    page, wire = open_live(browser, server.url)
+    set_field(page, "initial height (m)", "40")
+    set_slider(page, "elevator_joint (deg)", "8.5")
+    page.get_by_role("button", name="Step (one time step)").click()
+    wait_until(lambda: arrows(wire), 60, "the first arrows")
+    before_edit = arrows(wire)[-1]
+    page.get_by_role("button", name="Play").click()
+    run_until(page, 0.5)
+    t0, _, v0 = readout(page)
+    run_until(page, t0 + 1.0)
+    t1, _, v1 = readout(page)
+    set_slider(page, "propeller", "1")
+    run_until(page, t1 + 1.0)
+    t2, _, v2 = readout(page)
+    shot(page, "01-full-thrust")
+    unpowered = (v1 - v0) / (t1 - t0)
+    powered = (v2 - v1) / (t2 - t1)
+    assert powered > unpowered + 2.0, (unpowered, powered)
+    thrust = arrows(wire)[-1][-1]
+    assert np.linalg.norm(thrust[1] - thrust[0]) > 0.0, "the thrust arrow is drawn"
+
+    page.get_by_role("button", name="Pause").click()
+    page.get_by_text("Paused.").wait_for(timeout=10_000)
+    page.get_by_label("element").click()
+    page.get_by_role("option", name="force element left_wing_force", exact=True).click()
+    set_field(page, "chord (m)", "0.2")
+    page.get_by_text(re.compile("press Reset to fly it")).wait_for(timeout=10_000)
+    assert server_doc(model).force_element("left_wing_force").chord_m == 0.2
+    shot(page, "02-edited-while-paused")
+
+    page.get_by_role("button", name="Reset").click()
+    page.get_by_text(re.compile("Ready at t = 0")).wait_for(timeout=120_000)
+    since = time.monotonic()
+    page.get_by_role("button", name="Step (one time step)").click()
+    wait_until(lambda: arrows(wire, since), 60, "the arrows of the rebuilt world")
+    after_edit = arrows(wire, since)[0]
+    lift_ratio = (np.linalg.norm(after_edit[0, 1] - after_edit[0, 0])
+                  / np.linalg.norm(before_edit[0, 1] - before_edit[0, 0]))
+    assert lift_ratio == pytest.approx(0.2 / 0.18, rel=0.03), "the left wing's lift ∝ its chord"
+    page.get_by_role("button", name="Play").click()
+    run_until(page, 1.0)
+    assert page.get_by_text(re.compile("press Reset to fly it")).count() == 0
+    shot(page, "03-flying-edited-model")
+    page.close()
