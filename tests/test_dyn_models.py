@@ -176,3 +176,27 @@ def test_plane_loads_match_the_reference_force_functions(sims) -> None:
                                        atol=1e-9 * scale)
             np.testing.assert_allclose(loads[w.element.name].moment_W, ref.moment_F,
                                        atol=1e-9 * (np.linalg.norm(ref.moment_F) + 1e-12))
+
+
+CONTROL_SURFACE_GLIDER = """<robot name="cs">
+  <link name="body"><inertial><origin xyz="0 0 0"/><mass value="0.1"/>
+    <inertia ixx="1e-3" ixy="0" ixz="0" iyy="2e-3" iyz="0" izz="3e-3"/></inertial></link>
+  <force_element name="main"><wing profile="flat plate" chord="0.15" span="0.5" stall_angle="15"
+    nominal_speed="7"><parent link="body"/><origin xyz="0 0 0"/></wing></force_element>
+  <force_element name="tail"><wing_with_control_surface profile="flat plate" chord="0.06"
+    span="0.2" stall_angle="15" nominal_speed="7" control_surface_chord="0.03"
+    control_surface_min_deflection="-0.4" control_surface_max_deflection="0.4">
+    <parent link="body"/><origin xyz="-0.3 0 0"/></wing_with_control_surface></force_element>
+</robot>"""
+
+
+def test_wing_with_control_surface_from_a_file(tmp_path) -> None:
+    sim = Simulation(Document.from_string(CONTROL_SURFACE_GLIDER, base_dir=tmp_path))
+    assert sim.input_names == ["tail"] and "tail:control_surface" in sim.tables
+    assert sim.input_limits()[0].tolist() == [-0.4] and sim.input_limits()[1].tolist() == [0.4]
+    rates = {}
+    for deflection in (0.3, -0.3):
+        sim.reset(sim.initial_state(speed_mps=7.0))
+        sim.run(0.05, {"tail": deflection})
+        rates[deflection] = sim.root_velocity()[0][1]
+    assert rates[0.3] < 0 < rates[-0.3]                  # positive: nose up (about −y)
