@@ -459,7 +459,7 @@ def _stall_warning(section: _Section, stall_deg: float) -> str | None:
     alpha_max = float(np.degrees(section.alpha_rad[positive][i]))
     if alpha_max + 1.0 < stall_deg:
         return (
-            f"stall warning: {section.stage.program}'s section CL max "
+            f"{section.stage.program}'s section CL max "
             f"{section.cl[positive][i]:.3f} is at {alpha_max:g}°, more than 1° below the "
             f"stall angle {stall_deg:g}°; consider a smaller stall_angle"
         )

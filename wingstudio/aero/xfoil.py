@@ -431,9 +431,15 @@ def run_polar(
     attempts = [
         f"{end:+g}° sweep, {a}" for s, end in zip(sweeps, ends, strict=True) for a in s.attempts
     ]
-    failed = [s for s in sweeps if len(s.rows) < MIN_POINTS_PER_SWEEP]
+    failed = [
+        f"the {end:+g}° sweep converged on {len(s.rows)} angles (attempts: "
+        + "; ".join(s.attempts)
+        + ")"
+        for s, end in zip(sweeps, ends, strict=True)
+        if len(s.rows) < MIN_POINTS_PER_SWEEP
+    ]
     if failed:
-        raise XfoilError("XFOIL failed: " + "; ".join(attempts))
+        raise XfoilError(f"XFOIL failed at Re {reynolds:.4g}: " + "; ".join(failed))
     table = parse_polar(
         "------\n" + "\n".join(" ".join(f"{v:.6f}" for v in row) for s in sweeps for row in s.rows)
     )
