@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -54,19 +54,21 @@ DEFAULT_TABLE_STEP_RAD = math.radians(0.1)
 
 @dataclass(frozen=True)
 class UniformTable:
-    """Dimensional coefficients sampled on a uniform α grid over [−π, π], linearly interpolated.
+    """Dimensional coefficients on a uniform α grid from −π to π inclusive, linear between nodes.
 
-    ``alpha0_rad`` is the first grid point, ``inv_step_per_rad`` the reciprocal spacing; ``cL``,
-    ``cD``, ``cM`` are plain tuples (fast scalar indexing in the simulator's inner loop) with
-    ``n + 1`` entries, the last repeating the first α + 2π so every index ``i < n`` has a right
-    neighbour.
+    ``inv_step_per_rad`` is the reciprocal node spacing; ``cL``, ``cD``, ``cM`` are plain tuples
+    (fast scalar indexing in the simulator's inner loop) of ``n + 1`` node values, node ``i`` at
+    ``α = −π + i/inv_step_per_rad``, so every segment ``i < n`` has both ends.
     """
 
-    alpha0_rad: float
     inv_step_per_rad: float
     cL: tuple[float, ...]
     cD: tuple[float, ...]
     cM: tuple[float, ...]
+    _nodes: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_nodes", np.array([self.cL, self.cD, self.cM], dtype=float))
 
     @staticmethod
     def from_function(
@@ -110,7 +112,6 @@ class UniformTable:
                                  "rebuild the wing's table")
         n = len(alpha) - 1
         return UniformTable(
-            alpha0_rad=-math.pi,
             inv_step_per_rad=n / (2 * math.pi),
             cL=tuple(cL.tolist()),
             cD=tuple(cD.tolist()),
@@ -120,14 +121,12 @@ class UniformTable:
     def __call__(self, alpha_rad: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Interpolated ``(cL, cD, cM)`` at ``alpha_rad`` (any shape; wrapped into [−π, π))."""
         a = np.asarray(alpha_rad, dtype=float)
-        k = (np.mod(a + math.pi, 2 * math.pi) - math.pi - self.alpha0_rad) * self.inv_step_per_rad
+        k = np.mod(a + math.pi, 2 * math.pi) * self.inv_step_per_rad
         n = len(self.cL) - 1
         i = np.clip(np.floor(k).astype(int), 0, n - 1)
         frac = k - i
-        out = []
-        for c in (self.cL, self.cD, self.cM):
-            arr = np.asarray(c)
-            out.append(arr[i] + frac * (arr[i + 1] - arr[i]))
+        lo, hi = self._nodes[:, i], self._nodes[:, i + 1]
+        out = lo + frac * (hi - lo)
         return out[0], out[1], out[2]
 
 

@@ -58,7 +58,7 @@ InputLike = Sequence[float] | np.ndarray | Mapping[str, float] | None
 names keep their current value), or ``None`` for "unchanged"."""
 
 _ZERO3 = np.zeros(3)
-_NO_AERO = UniformTable(-math.pi, 1.0 / (2 * math.pi), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
+_NO_AERO = UniformTable(1.0 / (2 * math.pi), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
 _PI = math.pi
 
 
