@@ -31,6 +31,7 @@ from .changes import summarize
 from .coefficients import CoefficientPanel
 from .gizmo import SelectionGizmo
 from .inspector import Inspector
+from .live import LivePanel
 from .meshes import MeshLibrary, pick_point
 from .scene import SceneView
 from .selection import Selection, all_selections
@@ -109,6 +110,7 @@ class Studio:
                 self._toggle(label, attr)
             opacity = gui.add_slider("visual opacity", 0.0, 1.0, 0.05, 1.0)
             opacity.on_update(lambda e: self._set_view("visual_opacity", float(opacity.value)))
+        self.live = LivePanel(server, session, self.view)
 
         session.on_change(self._changed)
         server.scene.on_click()(self._scene_clicked)
@@ -134,8 +136,9 @@ class Studio:
                       autosave, offer)
 
     def stop(self) -> None:
-        """Stop the coefficient worker and the server."""
+        """Stop the coefficient and simulation workers and the server."""
         self.coefficients.close()
+        self.live.close()
         self.server.stop()
 
     # --- selection ------------------------------------------------------------------------------
