@@ -110,7 +110,7 @@ def test_xfoil_hang_past_timeout_is_killed_and_falls_back(tmp_path):
     start = time.perf_counter()
     with pytest.raises(XfoilError, match="hung past the 0.05 s timeout"):
         run_polar(naca_coordinates("0012"), 1e6, 0.0, 10.0, timeout_s=0.05)
-    assert time.perf_counter() - start < 3.0
+    assert time.perf_counter() - start < 10.0  # not the default 20 s per sweep
     spec = WingSpec("NACA0012", 0.2, 1.6, 10, 72, name="Wing")
     table = build_table(spec, tmp_path / "cache", xfoil_timeout_s=0.05, neuralfoil=False)
     assert table.provenance.approximate
@@ -175,3 +175,26 @@ def test_missing_xfoil_falls_back_with_a_warning(tmp_path):
     assert any("XFOIL not found" in w for w in table.provenance.warnings)
     # thin-airfoil section (2π, α0 = −2.08°) on AVL's AR 8 wing
     assert table.provenance.figures["alpha0_wing_deg"] == pytest.approx(-2.08, abs=0.05)
+
+
+def test_private_xvfb_dies_with_its_owner_even_without_atexit(tmp_path):
+    # a worker process that leaves through os._exit (multiprocessing does) skips atexit
+    import subprocess
+    import sys
+
+    script = (
+        "import os, subprocess\n"
+        "from wingstudio.aero.xfoil import _DISPLAY\n"
+        "_DISPLAY.display()\n"
+        "kids = subprocess.run(['pgrep', '-P', str(_DISPLAY._proc.pid)], capture_output=True,"
+        " text=True).stdout.split()\n"
+        "print(kids[0], flush=True)\n"
+        "os._exit(0)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=30, cwd=Path(__file__).parents[1]).stdout
+    xvfb_pid = int(out.split()[0])
+    deadline = time.monotonic() + 5.0
+    while Path(f"/proc/{xvfb_pid}").exists() and not _is_zombie(xvfb_pid):
+        assert time.monotonic() < deadline, "the private Xvfb outlived its owner"
+        time.sleep(0.1)

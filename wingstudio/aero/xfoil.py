@@ -120,6 +120,15 @@ def xfoil_version(executable: str | None = None) -> str | None:
 # One private virtual display per process
 
 
+_XVFB_WATCHDOG = (
+    '"$0" -displayfd {fd} -nolisten tcp -screen 0 640x480x24 & x=$!; '
+    "while kill -0 {owner} 2>/dev/null && kill -0 $x 2>/dev/null; do sleep 1; done; "
+    "kill $x 2>/dev/null; wait $x"
+)
+"""Xvfb under a shell that stops it within a second of its owner's death, however the owner dies
+(a worker process leaving through ``os._exit`` skips ``atexit``)."""
+
+
 class _VirtualDisplay:
     """A private ``Xvfb`` server started on first use and stopped when the process exits."""
 
@@ -149,16 +158,7 @@ class _VirtualDisplay:
         read_fd, write_fd = os.pipe()
         try:
             self._proc = subprocess.Popen(
-                [
-                    xvfb,
-                    "-displayfd",
-                    str(write_fd),
-                    "-nolisten",
-                    "tcp",
-                    "-screen",
-                    "0",
-                    "640x480x24",
-                ],
+                ["sh", "-c", _XVFB_WATCHDOG.format(fd=write_fd, owner=os.getpid()), xvfb],
                 pass_fds=(write_fd,),
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,
