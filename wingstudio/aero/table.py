@@ -171,10 +171,10 @@ class CoefficientTable:
     def dimensional(self, alpha_rad: np.ndarray | float) -> tuple:
         """(c_L, c_D, c_M) = (½ρS·C_L, ½ρS·C_D, ½ρSc·C_M) at α (rad); force = c × airspeed².
 
-        A Python float takes the scalar path (plain ``math``, about a microsecond) and returns
-        floats; arrays are vectorised.
+        A scalar (Python or NumPy float, int) takes the scalar path (plain ``math``, about a
+        microsecond) and returns floats; arrays are vectorised.
         """
-        if type(alpha_rad) is float or type(alpha_rad) is int:
+        if isinstance(alpha_rad, float | int):
             return self._scalar(alpha_rad)
         return tuple(self._lookup(self._dim_nodes, self._dim_steps, alpha_rad))
 

@@ -85,7 +85,9 @@ def read_mat_splines(
     try:
         data = loadmat(str(path))
     except (OSError, ValueError, NotImplementedError) as exc:
-        raise TableFileError(f"{path}: cannot read the .mat file ({exc})") from exc
+        raise TableFileError(
+            f"{path}: cannot read the .mat file ({exc}); save it from MATLAB with -v7 or older"
+        ) from exc
     missing = [name for name in SPLINE_NAMES if name not in data]
     if missing:
         raise TableFileError(
