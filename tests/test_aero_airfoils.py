@@ -149,3 +149,22 @@ def test_parse_profile_rejects_3_and_6_digit_codes(code):
 def test_parse_profile_unknown():
     with pytest.raises(AirfoilError, match="not understood"):
         parse_profile("clark y")
+
+
+def test_read_dat_lower_surface_first_is_reversed(tmp_path):
+    xy = naca_coordinates("2412", 61)
+    path = tmp_path / "cw.dat"
+    path.write_text("CLOCKWISE\n" + "\n".join(f"{x:.6f} {y:.6f}" for x, y in xy[::-1]) + "\n")
+    assert np.allclose(read_dat(path), xy, atol=1e-6)
+    assert camber_line(read_dat(path), 11)[5, 1] > 0.015  # the camber keeps its sign
+
+
+def test_resample_keeps_ends_and_leading_edge():
+    from wingstudio.aero.airfoils import resample
+
+    xy = naca_coordinates("0012", 1001)
+    thin = resample(xy, 300)
+    assert len(thin) <= 300
+    assert np.array_equal(thin[0], xy[0]) and np.array_equal(thin[-1], xy[-1])
+    assert np.any(np.all(thin == xy[500], axis=1))  # the leading edge
+    assert len(resample(xy[:50], 300)) == 50

@@ -32,6 +32,7 @@ __all__ = [
     "normalise",
     "parse_profile",
     "read_dat",
+    "resample",
 ]
 
 MIN_DAT_POINTS = 10
@@ -278,8 +279,8 @@ def read_dat(path: str | Path) -> np.ndarray:
 
     Selig: a name line, then points from the upper TE over the LE to the lower TE. Lednicer: a
     name line, a line with the point counts of each surface (``61. 61.``), then the upper surface
-    LE → TE and the lower surface LE → TE. The name line may be missing. Coordinates are returned
-    as written (not rescaled); see :func:`camber_line` for a normalised mean line.
+    LE → TE and the lower surface LE → TE. The name line may be missing. A file written lower
+    surface first (clockwise) is reversed. Coordinates are not rescaled; see :func:`normalise`.
     """
     path = Path(path)
     try:
@@ -300,7 +301,25 @@ def read_dat(path: str | Path) -> np.ndarray:
             f"{path}: only {len(xy)} coordinate points; an airfoil needs at least {MIN_DAT_POINTS} "
             f"(upper TE → LE → lower TE)"
         )
-    return xy
+    return _counterclockwise(xy)
+
+
+def _counterclockwise(xy: np.ndarray) -> np.ndarray:
+    """Selig order is counterclockwise (upper surface first); files written lower-first are
+    reversed so that the first half is always the upper surface."""
+    x, y = xy[:, 0], xy[:, 1]
+    signed_area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    return xy if signed_area >= 0.0 else xy[::-1].copy()
+
+
+def resample(xy: np.ndarray, n_max: int) -> np.ndarray:
+    """At most ``n_max`` of the points (evenly by index), keeping both ends and the leading edge:
+    for programs with a point limit (XFOIL's buffer)."""
+    if len(xy) <= n_max:
+        return xy
+    i_le = int(np.argmin(xy[:, 0]))
+    keep = np.unique(np.r_[np.linspace(0, len(xy) - 1, n_max - 1).round().astype(int), i_le])
+    return xy[keep]
 
 
 def _lednicer(path: Path, pairs: list[tuple[int, float, float]]) -> np.ndarray:

@@ -60,6 +60,8 @@ SPEED_OF_SOUND_MPS = 341.0
 """Drake's speed of sound: M = V/341."""
 MAX_SECTION_STALL_DEG = 25.0
 """Sections are analysed to at most this angle; larger stall angles are clipped (warning)."""
+MAX_XFOIL_POINTS = 300
+"""Coordinate files are thinned to this many points for XFOIL (its buffer holds a few hundred)."""
 MODEL_VERSION = "4"
 """Bump when the composition changes, to invalidate cached tables."""
 SECTION_STEP_DEG = 0.5
@@ -265,7 +267,8 @@ def _coordinates(spec: WingSpec, profile: airfoils.Profile) -> np.ndarray:
                 f"{profile.path}: airfoil file not found (the profile is resolved against "
                 f"the URDF's folder {spec.base_dir})"
             )
-        return airfoils.normalise(airfoils.read_dat(profile.path))
+        xy = airfoils.normalise(airfoils.read_dat(profile.path))
+        return airfoils.resample(xy, MAX_XFOIL_POINTS)
     except airfoils.AirfoilError as exc:
         raise AeroInputError(f"wing '{spec.name}': {exc}") from exc
 
