@@ -94,7 +94,7 @@ def test_drake_plane_ht23_wings(all_tables):
     # AR 1.23: lifting-surface theory (Helmbold) gives ≈ 1.75/rad for a thin section
     aspect_ratio = 0.28 / 0.228
     helmbold = 2 * math.pi * aspect_ratio / (2 + math.sqrt(aspect_ratio**2 + 4))
-    assert fig["CL_alpha_wing_avl_per_rad"] == pytest.approx(helmbold, rel=0.05)
+    assert fig["CL_alpha_finite_wing_per_rad"] == pytest.approx(helmbold, rel=0.05)
 
 
 def test_glider_balanced_stall_181_has_no_moment(all_tables):
@@ -107,7 +107,7 @@ def test_glider_balanced_stall_181_has_no_moment(all_tables):
 def test_prestall_combines_avl_slope_with_xfoil_section(naca0012_wing):
     table = naca0012_wing
     fig = table.provenance.figures
-    a_wing, a_section, e = (fig["CL_alpha_wing_avl_per_rad"], fig["CL_alpha_section_per_rad"],
+    a_wing, a_section, e = (fig["CL_alpha_finite_wing_per_rad"], fig["CL_alpha_section_per_rad"],
                             fig["e"])
     # independent figure: the vortex-lattice slope of an AR 8 flat wing, 4.584/rad
     assert a_wing == pytest.approx(4.5843, rel=0.03)
@@ -163,7 +163,7 @@ def test_avl_off_uses_the_lifting_line(cache):
     assert prov.approximate and prov.stage("finite wing").program == "lifting line"
     assert any(w.startswith("finite-wing stage: AVL switched off") for w in prov.warnings)
     # lifting line for AR 8 (reference table): a few % above AVL
-    assert prov.figures["CL_alpha_wing_avl_per_rad"] == pytest.approx(4.84, rel=0.05)
+    assert prov.figures["CL_alpha_finite_wing_per_rad"] == pytest.approx(4.84, rel=0.05)
 
 
 def test_parallel_build_shares_identical_wings_and_caches(tmp_path):

@@ -516,7 +516,7 @@ def _build_airfoil(
         {
             "CL_alpha_section_per_rad": slope_s,
             "alpha0_section_deg": float(np.degrees(alpha0)),
-            "CL_alpha_wing_avl_per_rad": wing.slope_per_rad,
+            "CL_alpha_finite_wing_per_rad": wing.slope_per_rad,
             "e": wing.e,
             "section_cd_min": cd0,
             "xfoil_unconverged": section.unconverged,
