@@ -559,6 +559,7 @@ def _build_flat_plate(spec: WingSpec, prov: Provenance) -> tuple[np.ndarray, ...
         "CM = 0 inside the stall angle" if moment else "stall >= 180 deg: CM = 0 everywhere"
     )
     prov.stages.append(Stage("section", "flat plate (analytic)", "", 0.0, False, detail))
+    prov.figures["CL_alpha_section_per_rad"] = compose.CD90  # d(sin 2α)/dα at 0, Drake's plate
     return _compose(prov, None, float(np.degrees(stall_rad)), 0.0, moment=moment)
 
 
