@@ -62,7 +62,7 @@ MAX_SECTION_STALL_DEG = 25.0
 """Sections are analysed to at most this angle; larger stall angles are clipped (warning)."""
 MAX_XFOIL_POINTS = 300
 """Coordinate files are thinned to this many points for XFOIL (its buffer holds a few hundred)."""
-MODEL_VERSION = "5"
+MODEL_VERSION = "6"
 """Bump when the composition changes, to invalidate cached tables."""
 SECTION_STEP_DEG = 0.5
 
