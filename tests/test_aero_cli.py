@@ -53,3 +53,16 @@ def test_unknown_wing_is_exit_2_with_the_names(capsys):
 def test_unreadable_model_is_exit_2(tmp_path, capsys):
     assert coeffs_main(str(tmp_path / "missing.urdf"), None, None, None) == 2
     assert "missing.urdf" in capsys.readouterr().err
+
+
+def test_wingspec_from_the_model_layer():
+    from wingstudio.aero import WingSpec
+    from wingstudio.model import Document
+
+    doc = Document.load(PLANE)
+    specs = [WingSpec.from_wing(w, doc.base_dir) for w in doc.wings]
+    left = next(s for s in specs if s.name == "LeftWing_force")
+    assert (left.profile, left.chord_m, left.span_m, left.stall_angle_deg,
+            left.nominal_speed_mps) == ("ht23.dat", 0.228, 0.28, 10.0, 10.0)
+    assert (left.base_dir / left.profile).is_file()
+    assert left.reynolds == pytest.approx(10 * 0.228 / 1.44e-5)
