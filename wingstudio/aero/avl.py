@@ -145,9 +145,10 @@ def run_avl(
         files["wing.avl"] = _geometry(chord_m, span_m, camber_path)
         (folder / "wing.avl").write_text(files["wing.avl"])
         try:
-            with _LOCK:
+            with _LOCK:  # also unloading (the solver's __del__ edits sys.modules) is serialised
                 solver = _load_solver(OVLSolver, folder / "wing.avl")
                 rows = _sweep(solver, alpha_max_deg)
+                del solver
         except Exception as exc:  # optvl raises plain Exceptions and Fortran errors alike
             raise AvlError(
                 f"AVL failed on the wing (chord {chord_m} m, span {span_m} m): {exc}"
