@@ -18,6 +18,7 @@ import argparse
 import math
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -36,16 +37,19 @@ MODELS = {
 }
 
 
-def best_per_step(fn, steps: int, repeat: int) -> float:
+def best_per_step(fn: Callable[[int], None], steps: int, repeat: int,
+                  clock: Callable[[], float]) -> float:
+    """Best time per step (s) of ``fn(steps)`` over ``repeat`` runs, timed by ``clock``."""
     best = math.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn(steps)
-        best = min(best, (time.perf_counter() - t0) / steps)
+        best = min(best, (clock() - t0) / steps)
     return best
 
 
-def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: int) -> None:
+def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: int,
+                clock: Callable[[], float]) -> None:
     sim = Simulation(Document.load(path))
     start = sim.initial_state(speed_mps=10.0)
     u = {name: value for name, value in inputs.items() if name in sim.input_names}
@@ -81,13 +85,13 @@ def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: in
             v = skel.getVelocities()
             float((v * v) @ inv)
 
-    t_full = best_per_step(with_forces, steps, repeat)
-    t_bare = best_per_step(bare, steps, repeat)
+    t_full = best_per_step(with_forces, steps, repeat, clock)
+    t_bare = best_per_step(bare, steps, repeat, clock)
     sim.reset(start)
     sim.step(u)
-    t_loads = best_per_step(loads_only, steps, repeat)
-    t_apply = best_per_step(apply_only, steps, repeat)
-    t_check = best_per_step(check_only, steps, repeat)
+    t_loads = best_per_step(loads_only, steps, repeat, clock)
+    t_apply = best_per_step(apply_only, steps, repeat, clock)
+    t_check = best_per_step(check_only, steps, repeat, clock)
     n_bodies = len(sim._aero_bodies)
     print(f"{label} ({path.name}): {len(sim.body_names)} bodies, {len(sim.wing_names)} wings, "
           f"{len(sim.model.thrusters)} thrusters, dt = {sim.dt_s * 1e3:g} ms")
@@ -131,9 +135,14 @@ def main() -> int:
     parser.add_argument("--seconds", type=float, default=5.0, help="simulated time per timing run")
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--random-states", type=int, default=10_000)
+    parser.add_argument("--cpu-time", action="store_true",
+                        help="time with the process CPU clock: steadier on a shared machine")
     args = parser.parse_args()
+    clock = time.process_time if args.cpu_time else time.perf_counter
+    print(f"timing with the {'process CPU' if args.cpu_time else 'wall'} clock, "
+          f"best of {args.repeat}")
     for label, (path, inputs) in MODELS.items():
-        bench_model(label, path, inputs, args.seconds, args.repeat)
+        bench_model(label, path, inputs, args.seconds, args.repeat, clock)
     failures = 0
     if args.random_states:
         failures = bench_random(MODELS["Plane.URDF"][0], args.random_states, 0.5)
