@@ -71,19 +71,35 @@ class Server:
         raise TimeoutError(f"studio did not start on {self.url}")
 
     def kill(self) -> None:
-        """SIGKILL, as a crash would: no clean-up runs."""
+        """SIGKILL the server process, as a crash would: no clean-up runs in it."""
         assert self.process is not None
-        os.killpg(self.process.pid, signal.SIGKILL)
+        self.process.kill()
         self.process.wait(timeout=10)
 
     def stop(self) -> None:
-        if self.process is not None and self.process.poll() is None:
-            os.killpg(self.process.pid, signal.SIGTERM)
+        """SIGTERM (the studio shuts down cleanly), then anything left of its group."""
+        if self.process is None:
+            return
+        if self.process.poll() is None:
+            self.process.terminate()
             try:
-                self.process.wait(timeout=10)
+                self.process.wait(timeout=15)
             except subprocess.TimeoutExpired:
-                os.killpg(self.process.pid, signal.SIGKILL)
+                self.process.kill()
                 self.process.wait(timeout=10)
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline and _group_alive(self.process.pid):
+            time.sleep(0.1)
+        if _group_alive(self.process.pid):
+            os.killpg(self.process.pid, signal.SIGKILL)
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
 
 
 @dataclass
@@ -153,9 +169,17 @@ def browser():
         shutil.rmtree(profile, ignore_errors=True)
 
 
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    setattr(item, f"report_{report.when}", report)
+
+
 @pytest.fixture
-def shot(request):
-    """``shot(page, "01-name")`` saves a screenshot under test-artifacts/studio/<test>/."""
+def shot(request, browser):
+    """``shot(page, "01-name")`` saves a screenshot under test-artifacts/studio/<test>/; when
+    the test fails, every open page is saved as ``failure-N.png`` too."""
     folder = ARTIFACTS / request.node.name
     shutil.rmtree(folder, ignore_errors=True)
     folder.mkdir(parents=True)
@@ -165,4 +189,9 @@ def shot(request):
         page.screenshot(path=str(path))
         return path
 
-    return take
+    yield take
+    report = getattr(request.node, "report_call", None)
+    if report is not None and report.failed:
+        for i, page in enumerate(browser.pages):
+            take(page, f"failure-{i}")
+            page.close()

@@ -58,6 +58,7 @@ def scene_geometry(model: Path) -> tuple[dict[str, np.ndarray], float]:
 
 def open_studio(browser, url: str):
     page = browser.new_page()
+    page.set_default_timeout(60_000)  # a shared, loaded machine renders WebGL in software
     page.goto(url)
     page.get_by_text("Convention").wait_for(timeout=60_000)
     time.sleep(2.0)  # first frames with software WebGL
@@ -98,7 +99,7 @@ def test_user_path_select_move_regenerate_box_undo_export(
     time.sleep(0.5)
     plate_W = X_WW[:3, 3] + X_WW[:3, :3] @ [-0.25 * wing.chord_m, 0.0, 0.0]
     page.mouse.click(*camera.project(plate_W))
-    page.get_by_text(f"wing {WING}").wait_for(timeout=10_000)
+    page.get_by_text(f"wing {WING}").wait_for(timeout=30_000)
     assert page.get_by_label("element").input_value() == f"force element {WING}"
     time.sleep(1.0)
     shot(page, "02-wing-selected")
@@ -125,7 +126,7 @@ def test_user_path_select_move_regenerate_box_undo_export(
     assert moved.xyz[1:] == pytest.approx(wing.origin.xyz[1:], abs=1e-9)
     assert moved.rpy == wing.origin.rpy
     x_text = f"{moved.xyz[0]:.4g}"
-    page.get_by_text(re.compile(rf"origin \({re.escape(x_text)}, ")).wait_for(timeout=10_000)
+    page.get_by_text(re.compile(rf"origin \({re.escape(x_text)}, ")).wait_for(timeout=30_000)
     assert float(row_inputs(page, "origin xyz (m)").first.input_value()) == pytest.approx(
         moved.xyz[0], abs=1e-3)
     time.sleep(1.0)
@@ -136,7 +137,7 @@ def test_user_path_select_move_regenerate_box_undo_export(
     chord = page.get_by_label("chord (m)")
     chord.fill("0.2")
     chord.press("Tab")
-    page.get_by_text(re.compile(r"chord 0\.2 m")).wait_for(timeout=20_000)
+    page.get_by_text(re.compile(r"chord 0\.2 m")).wait_for(timeout=30_000)
     wait_until(lambda: table_number(page) > tables_before_move
                and "built in" in coefficient_status(page), 120, "the regenerated table")
     assert server_doc(model).force_element(WING).chord_m == 0.2
@@ -145,25 +146,25 @@ def test_user_path_select_move_regenerate_box_undo_export(
     # An invalid chord is refused with a message; the document keeps 0.2.
     chord.fill("-1")
     chord.press("Tab")
-    page.get_by_text("Refused").first.wait_for(timeout=10_000)
+    page.get_by_text("Refused").first.wait_for(timeout=30_000)
     assert server_doc(model).force_element(WING).chord_m == 0.2
-    wait_until(lambda: chord.input_value() == "0.2", 10, "the field to return to 0.2")
+    wait_until(lambda: chord.input_value() == "0.2", 30, "the field to return to 0.2")
     shot(page, "05-refused")
 
     # Add a collision box (to the wing's link), then undo and redo it.
     page.get_by_role("button", name="Add collision box").click()
-    page.get_by_text(f"collision 1 of link {wing.parent}").wait_for(timeout=10_000)
+    page.get_by_text(f"collision 1 of link {wing.parent}").wait_for(timeout=30_000)
     assert len(server_doc(model).link(wing.parent).collisions) == 2
     page.get_by_label("collisions").check()
     time.sleep(1.0)
     shot(page, "06-box-added")
     page.get_by_role("button", name="Undo").click()
-    wait_until(lambda: len(server_doc(model).link(wing.parent).collisions) == 1, 10, "undo")
-    page.get_by_text(re.compile(r"redo: add collision box")).wait_for(timeout=10_000)
+    wait_until(lambda: len(server_doc(model).link(wing.parent).collisions) == 1, 30, "undo")
+    page.get_by_text(re.compile(r"redo: add collision box")).wait_for(timeout=30_000)
     time.sleep(0.5)
     shot(page, "07-undone")
     page.get_by_role("button", name="Redo").click()
-    wait_until(lambda: len(server_doc(model).link(wing.parent).collisions) == 2, 10, "redo")
+    wait_until(lambda: len(server_doc(model).link(wing.parent).collisions) == 2, 30, "redo")
     time.sleep(0.5)
     shot(page, "08-redone")
 
@@ -172,7 +173,7 @@ def test_user_path_select_move_regenerate_box_undo_export(
     name.fill("plane_edited.urdf")
     time.sleep(0.3)
     page.get_by_role("button", name="Export URDF").click()
-    page.get_by_text("Exported").wait_for(timeout=10_000)
+    page.get_by_text("Exported").wait_for(timeout=30_000)
     page.get_by_text(f"force element {WING}: chord_m 0.18 → 0.2").wait_for()
     time.sleep(1.0)
     shot(page, "09-exported")
@@ -198,10 +199,10 @@ def test_place_a_box_on_the_mesh_by_clicking_it(browser, model_copy, start_serve
     page.get_by_label("element").click()
     page.get_by_role("option", name=f"link {fuselage.name}", exact=True).click()
     page.get_by_role("button", name="Add collision box").click()
-    page.get_by_text(f"collision 1 of link {fuselage.name}").wait_for(timeout=10_000)
+    page.get_by_text(f"collision 1 of link {fuselage.name}").wait_for(timeout=30_000)
     before = server_doc(model).link(fuselage.name).collisions[1].origin
     page.get_by_role("button", name="Place on mesh").click()
-    page.get_by_role("button", name="Cancel placing").wait_for(timeout=5_000)
+    page.get_by_role("button", name="Cancel placing").wait_for(timeout=30_000)
     page.get_by_label("collisions").uncheck()
     page.mouse.click(*camera.project(target_W))
     placed = wait_until(
@@ -226,7 +227,7 @@ def test_drake_plane_missing_mesh_is_a_visible_warning(
     model = model_copy(DRAKE_PLANE)
     server = start_server(model)
     page = open_studio(browser, server.url)
-    page.get_by_text("warning: link 'Fuselage' visual 0").wait_for(timeout=10_000)
+    page.get_by_text("warning: link 'Fuselage' visual 0").wait_for(timeout=30_000)
     assert page.get_by_text(re.compile("PlaneFuselage.obj")).count() >= 2  # notification + panel
     path = shot(page, "drake-plane")
     import matplotlib.image
@@ -236,7 +237,7 @@ def test_drake_plane_missing_mesh_is_a_visible_warning(
     for wing in ("LeftWing_force", "RightWing_force", "Elevator_force", "Rudder_force"):
         page.get_by_label("element").click()
         page.get_by_role("option", name=f"force element {wing}", exact=True).click()
-        page.get_by_text(f"wing {wing}").wait_for(timeout=5_000)
+        page.get_by_text(f"wing {wing}").wait_for(timeout=30_000)
     page.close()
 
 
@@ -247,15 +248,15 @@ def test_two_tabs_edit_one_document(browser, model_copy, start_server, shot) -> 
     second = open_studio(browser, server.url)
     first.get_by_label("element").click()
     first.get_by_role("option", name=f"force element {WING}", exact=True).click()
-    first.get_by_text(f"wing {WING}").wait_for(timeout=10_000)
-    second.get_by_text(f"wing {WING}").wait_for(timeout=10_000)
+    first.get_by_text(f"wing {WING}").wait_for(timeout=30_000)
+    second.get_by_text(f"wing {WING}").wait_for(timeout=30_000)
     span = first.get_by_label("span (m)")
     span.fill("0.45")
     span.press("Tab")
-    wait_until(lambda: second.get_by_label("span (m)").input_value() == "0.45", 10, "tab two")
-    second.get_by_text("undo: edit left_wing_force span_m").wait_for(timeout=10_000)
+    wait_until(lambda: second.get_by_label("span (m)").input_value() == "0.45", 30, "tab two")
+    second.get_by_text("undo: edit left_wing_force span_m").wait_for(timeout=30_000)
     second.get_by_role("button", name="Undo").click()
-    wait_until(lambda: first.get_by_label("span (m)").input_value() == "0.4", 10, "undo in tab one")
+    wait_until(lambda: first.get_by_label("span (m)").input_value() == "0.4", 30, "undo in tab one")
     assert server_doc(model).force_element(WING).span_m == 0.4
     shot(first, "tab-one")
     shot(second, "tab-two")
@@ -274,18 +275,18 @@ def test_killed_server_gives_the_edit_back_from_the_autosave(
     chord = page.get_by_label("chord (m)")
     chord.fill("0.21")
     chord.press("Tab")
-    wait_until(lambda: server_doc(model).force_element(WING).chord_m == 0.21, 10, "autosave")
+    wait_until(lambda: server_doc(model).force_element(WING).chord_m == 0.21, 30, "autosave")
     page.close()
     server.kill()
     assert Document.load(model).force_element(WING).chord_m == 0.18, "the model is untouched"
 
     restarted = start_server(model)
     page = open_studio(browser, restarted.url)
-    page.get_by_text("Unsaved edits found").wait_for(timeout=10_000)
+    page.get_by_text("Unsaved edits found").wait_for(timeout=30_000)
     shot(page, "autosave-offered")
     page.get_by_role("button", name="Restore autosave").click()
     page.get_by_label("element").click()
     page.get_by_role("option", name=f"force element {WING}", exact=True).click()
-    wait_until(lambda: page.get_by_label("chord (m)").input_value() == "0.21", 10, "restored")
+    wait_until(lambda: page.get_by_label("chord (m)").input_value() == "0.21", 30, "restored")
     shot(page, "autosave-restored")
     page.close()

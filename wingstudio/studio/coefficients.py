@@ -14,11 +14,14 @@ Example::
 
 from __future__ import annotations
 
+import atexit
 import concurrent.futures
 import dataclasses
 import io
 import multiprocessing
+import multiprocessing.util
 import os
+import signal
 import threading
 import time
 from pathlib import Path
@@ -94,17 +97,29 @@ def _worker_pool() -> concurrent.futures.ProcessPoolExecutor:
     """One spawned worker process that exits when the studio's process is gone (even killed)."""
     return concurrent.futures.ProcessPoolExecutor(
         max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-        initializer=_exit_with_parent, initargs=(os.getpid(),),
+        initializer=_worker_setup, initargs=(os.getpid(),),
     )
 
 
-def _exit_with_parent(parent_pid: int) -> None:
+def _worker_setup(parent_pid: int) -> None:
+    """Make every way out of the worker clean: the ``atexit`` handlers of the layers below
+    (XFOIL's virtual display) run on a normal exit (multiprocessing skips them otherwise) and on
+    SIGTERM, and the worker leaves on its own when the studio's process dies."""
+    multiprocessing.util.Finalize(None, atexit._run_exitfuncs, exitpriority=0)
+    signal.signal(signal.SIGTERM, _exit_now)
+
     def watch() -> None:
         while os.getppid() == parent_pid:
             time.sleep(0.5)
-        os._exit(0)
+        os.kill(os.getpid(), signal.SIGTERM)
 
     threading.Thread(target=watch, daemon=True).start()
+
+
+def _exit_now(signum: int, frame: object) -> None:
+    """Leave at once (a ``SystemExit`` would be caught by the pool and sent back as a result)."""
+    atexit._run_exitfuncs()
+    os._exit(0)
 
 
 class CoefficientPanel:
@@ -168,10 +183,12 @@ class CoefficientPanel:
         return False
 
     def close(self) -> None:
-        """Stop the worker; results still in flight are dropped."""
+        """Stop the worker now; a build in flight is abandoned (its XFOIL run is killed)."""
         with self._lock:
             self._closed = True
             self._pool.shutdown(wait=False, cancel_futures=True)
+            for child in multiprocessing.active_children():
+                child.terminate()
 
     def _submit(self, name: str) -> None:
         with self._lock:
