@@ -74,3 +74,31 @@ def test_a_long_camber_line_is_resampled_for_avl():
     result = run_avl(0.2, 1.6, 10.0, camber_line("4412", 401))
     assert len(result.files["c.dat"].splitlines()) <= 300
     assert result.alpha0_deg == pytest.approx(-4.15, abs=0.2)  # thin-airfoil theory: −4.15°
+
+
+def test_avl_dying_mid_run_is_an_error_and_the_next_wing_still_runs():
+    """AVL's Fortran STOP or a crash ends the process it runs in; run_avl isolates it, so the
+    caller (the studio's server) survives, gets an AvlError, and the next wing runs."""
+    import threading
+    import time
+
+    from wingstudio.aero import avl
+
+    run_avl(0.2, 1.0, 10.0)  # the worker is up
+    worker = avl._WORKER.proc
+    killer = threading.Timer(0.05, worker.kill)
+    killer.start()
+    started = time.perf_counter()
+    with pytest.raises(AvlError, match="ended its process"):
+        run_avl(0.2, 1.6, 25.0)
+    killer.join()
+    assert time.perf_counter() - started < avl.ISOLATION_TIMEOUT_S
+    again = run_avl(0.2, 1.6, 10.0)
+    assert again.CL_alpha_per_rad == pytest.approx(_vlm_slope(8), rel=0.03)
+    assert avl._WORKER.proc is not worker and avl._WORKER.proc.poll() is None
+
+
+def test_isolated_and_in_process_runs_agree():
+    a = run_avl(0.15, 0.6, 8.0)
+    b = run_avl(0.15, 0.6, 8.0, isolated=False)
+    assert np.allclose(a.CL, b.CL) and np.allclose(a.CDi, b.CDi)

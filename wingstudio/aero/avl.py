@@ -20,6 +20,10 @@ from __future__ import annotations
 
 import functools
 import os
+import pickle
+import select
+import struct
+import subprocess
 import sys
 import tempfile
 import threading
@@ -112,27 +116,106 @@ def _geometry(chord_m: float, span_m: float, camber_path: Path | None) -> str:
     )
 
 
+ISOLATION_TIMEOUT_S = 120.0
+"""How long an isolated AVL run may take before its process is killed."""
+
+
 def run_avl(
     chord_m: float,
     span_m: float,
     alpha_max_deg: float,
     camber: np.ndarray | None = None,
+    isolated: bool = True,
 ) -> AvlResult:
     """Run AVL on a rectangular wing over α = −``alpha_max_deg`` … ``alpha_max_deg``.
 
     ``camber`` is the mean line ``(n, 2)`` of unit chord from LE to TE (see
     :func:`wingstudio.aero.airfoils.camber_line`); None means a flat plate.
+
+    AVL is Fortran: on some inputs it executes ``STOP``, which ends the whole process it runs
+    in (the studio's server, say). ``isolated=True`` (the default) runs it in a child process
+    (forked from a forkserver, so cheap after the first call) and turns such a stop, a crash or a
+    hang past :data:`ISOLATION_TIMEOUT_S` into an :class:`AvlError`.
     """
     if not (chord_m > 0 and span_m > 0):
-        raise AvlError(
-            f"AVL wing needs chord and span > 0 (got chord {chord_m} m, span {span_m} m)"
+        raise AvlError(f"AVL wing needs chord and span > 0 (got chord {chord_m} m, span {span_m} m)")
+    if isolated:
+        return _run_isolated(chord_m, span_m, alpha_max_deg, camber)
+    return _run_here(chord_m, span_m, alpha_max_deg, camber)
+
+
+class _Worker:
+    """One persistent AVL process (``python -m wingstudio.aero._avl_worker``), started on first
+    use and again after it died. Requests are length-prefixed pickles over its standard input
+    and output, one at a time (AVL's loading is serialised anyway)."""
+
+    def __init__(self) -> None:
+        self.proc: subprocess.Popen | None = None
+        self.lock = threading.Lock()
+
+    def _start(self) -> subprocess.Popen:
+        root = str(Path(__file__).resolve().parents[2])
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")])))
+        return subprocess.Popen(
+            [sys.executable, "-m", "wingstudio.aero._avl_worker"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            env=env,
         )
+
+    def _stop(self) -> int | None:
+        proc, self.proc = self.proc, None
+        if proc is None:
+            return None
+        if proc.poll() is None:
+            proc.kill()
+        return proc.wait()
+
+    def call(self, args: tuple, what: str) -> AvlResult:
+        with self.lock:
+            if self.proc is None or self.proc.poll() is not None:
+                self.proc = self._start()
+            proc = self.proc
+            data = pickle.dumps(args)
+            try:
+                proc.stdin.write(struct.pack("<Q", len(data)) + data)
+                proc.stdin.flush()
+                ready, _, _ = select.select([proc.stdout], [], [], ISOLATION_TIMEOUT_S)
+                if not ready:
+                    self._stop()
+                    raise AvlError(
+                        f"AVL did not finish within {ISOLATION_TIMEOUT_S:g} s on {what} and was stopped"
+                    )
+                header = proc.stdout.read(8)
+                status, result = pickle.loads(proc.stdout.read(struct.unpack("<Q", header)[0]))
+            except (BrokenPipeError, struct.error, EOFError, pickle.UnpicklingError):
+                code = self._stop()
+                raise AvlError(
+                    f"AVL ended its process (exit status {code}: a Fortran STOP or a crash) on {what}; "
+                    "it is restarted for the next wing"
+                ) from None
+        if status != "ok":
+            raise AvlError(result)
+        return result
+
+
+_WORKER = _Worker()
+
+
+def _run_isolated(
+    chord_m: float, span_m: float, alpha_max_deg: float, camber: np.ndarray | None
+) -> AvlResult:
+    return _WORKER.call(
+        (chord_m, span_m, alpha_max_deg, camber), f"the wing of chord {chord_m} m, span {span_m} m"
+    )
+
+
+def _run_here(chord_m: float, span_m: float, alpha_max_deg: float, camber: np.ndarray | None) -> AvlResult:
     try:
         from optvl import OVLSolver
     except ImportError as exc:
-        raise AvlError(
-            "optvl (AVL as a Python module) is not installed: pip install optvl"
-        ) from exc
+        raise AvlError("optvl (AVL as a Python module) is not installed: pip install optvl") from exc
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="wsa") as tmp:
         folder = Path(tmp)
@@ -150,9 +233,7 @@ def run_avl(
                 rows = _sweep(solver, alpha_max_deg)
                 del solver
         except Exception as exc:  # optvl raises plain Exceptions and Fortran errors alike
-            raise AvlError(
-                f"AVL failed on the wing (chord {chord_m} m, span {span_m} m): {exc}"
-            ) from exc
+            raise AvlError(f"AVL failed on the wing (chord {chord_m} m, span {span_m} m): {exc}") from exc
     return _result(rows, chord_m, span_m, files, start)
 
 
