@@ -152,7 +152,8 @@ def test_graphics_off_and_virtual_display_modes(tmp_path):
 
 
 def test_neuralfoil_fallback_agrees_with_xfoil(tmp_path, naca0012_polar):
-    pytest.importorskip("neuralfoil")  # optional dependency
+    import neuralfoil  # noqa: F401  (a test dependency: the fallback must really run here)
+
     spec = WingSpec("NACA0012", 0.2, 1.6, 10, 72, name="Wing")
     table = build_table(spec, tmp_path / "cache", xfoil=False)
     assert table.provenance.stage("section").program == "NeuralFoil"
