@@ -11,7 +11,7 @@ from collections import Counter
 from typing import TYPE_CHECKING
 
 from .paths import PathRefused
-from .views import Problem, Propellor, Thrust, Wing, classify_profile
+from .views import PROFILE_KINDS, Problem, Propellor, Thrust, Wing, classify_profile
 
 if TYPE_CHECKING:
     from .document import Document
@@ -38,10 +38,19 @@ def check(doc: Document) -> list[Problem]:
             add("warning", f"link '{link.name}'", "no <inertial>: the link is massless in simulation")
         for v in link.visuals:
             if v.geometry.kind == "mesh":
-                _mesh(doc, v.geometry.filename, f"link '{link.name}' visual {v.index}", add)
+                _file(
+                    doc, v.geometry.filename, f"link '{link.name}' visual {v.index}", add, "mesh", "warning"
+                )
         for c in link.collisions:
             if c.geometry.kind == "mesh":
-                _mesh(doc, c.geometry.filename, f"link '{link.name}' collision {c.index}", add)
+                _file(
+                    doc,
+                    c.geometry.filename,
+                    f"link '{link.name}' collision {c.index}",
+                    add,
+                    "mesh",
+                    "warning",
+                )
             _sizes(c.geometry, f"link '{link.name}' collision {c.index}", add)
     _tree(doc, links, add)
     joints = {j.name for j in doc.joints}
@@ -64,19 +73,25 @@ def check(doc: Document) -> list[Problem]:
     return out
 
 
-def _mesh(doc: Document, filename: str | None, where: str, add) -> None:
-    if not filename:
+def _file(doc: Document, ref: str | None, where: str, add, what: str, missing: str) -> None:
+    """Resolve a mesh or profile reference and report it refused (error), unresolvable or missing
+    (with severity ``missing``)."""
+    if not ref:
         return
     try:
-        path = doc.resolve(filename)
+        path = doc.resolve(ref)
     except PathRefused as exc:
-        add("error", where, f"mesh refused: {exc}")
+        add("error", where, f"{what} refused: {exc}")
         return
     except ValueError as exc:
-        add("warning", where, f"mesh {filename!r}: {exc}")
+        add(missing, where, f"{what} {ref!r}: {exc}")
         return
     if not path.is_file():
-        add("warning", where, f"mesh {filename!r} not found (looked for {path}); it is not drawn")
+        add(
+            missing,
+            where,
+            f"{what} {ref!r} not found (looked for {path})" + ("; it is not drawn" if what == "mesh" else ""),
+        )
 
 
 def _sizes(g, where: str, add) -> None:
@@ -104,23 +119,9 @@ def _wing(doc: Document, w: Wing, where: str, add) -> None:
             add("error", where, f"control_surface_chord must be positive and finite, got {c}")
     parsed = classify_profile(w.profile)
     if parsed is None:
-        add(
-            "error",
-            where,
-            f"unknown profile {w.profile!r}: use 'flat plate', NACAxxxx, NACAxxxxx, "
-            "or a .dat, .mat or .csv file",
-        )
+        add("error", where, f"unknown profile {w.profile!r}: {PROFILE_KINDS}")
     elif parsed.kind in ("dat", "mat", "csv"):
-        try:
-            path = doc.resolve(parsed.value)
-        except PathRefused as exc:
-            add("error", where, f"profile refused: {exc}")
-            return
-        except ValueError as exc:
-            add("error", where, f"profile {w.profile!r}: {exc}")
-            return
-        if not path.is_file():
-            add("error", where, f"profile file {w.profile!r} not found (looked for {path})")
+        _file(doc, parsed.value, where, add, "profile file", "error")
 
 
 def _tree(doc: Document, links: set[str], add) -> None:

@@ -23,6 +23,7 @@ from . import params as P
 from . import reader
 from .paths import PathRefused, resolve_reference
 from .views import (
+    PROFILE_KINDS,
     ForceElement,
     Geometry,
     Joint,
@@ -315,10 +316,7 @@ class Document:
     def _validate_attr(self, key: str, value: Any, where: str) -> Any:
         if key == "profile":
             if not isinstance(value, str) or classify_profile(value) is None:
-                raise ModelError(
-                    f"{where}: unknown profile {value!r}: use 'flat plate', NACAxxxx, "
-                    "NACAxxxxx, or a .dat, .mat or .csv file"
-                )
+                raise ModelError(f"{where}: unknown profile {value!r}: {PROFILE_KINDS}")
             return value
         if key == "visual_geometry":
             if not isinstance(value, bool):

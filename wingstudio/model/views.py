@@ -240,6 +240,9 @@ class ParsedProfile:
     value: str = field(default="")
 
 
+PROFILE_KINDS = "use 'flat plate', NACAxxxx, NACAxxxxx, or a .dat, .mat or .csv file"
+
+
 def classify_profile(text: str) -> ParsedProfile | None:
     """Classify a ``profile`` attribute; ``None`` when it is none of the known kinds."""
     t = text.strip()
