@@ -200,3 +200,15 @@ def test_wing_with_control_surface_from_a_file(tmp_path) -> None:
         sim.run(0.05, {"tail": deflection})
         rates[deflection] = sim.root_velocity()[0][1]
     assert rates[0.3] < 0 < rates[-0.3]                  # positive: nose up (about −y)
+
+
+def test_plane_lands_on_the_ground_without_diverging(sims) -> None:
+    """What the studio does: a ground 2 m below the start; the plane dives into it and stops."""
+    base = sims[PLANE_URDF.name]
+    sim = Simulation(base.model, tables=base.tables, ground_z_m=-2.0)
+    sim.reset(sim.initial_state(speed_mps=10.0, rpy_rad=(0.1, 0.3, 0.0)))
+    sim.run(3.0, {"ElevatorJoint": 0.1})
+    X = sim.poses()
+    lowest = min(X[name][2, 3] for name in X)
+    assert lowest > -2.0 - 0.05                              # nothing sank through the ground
+    assert np.linalg.norm(sim.root_velocity()[1]) < 1.0       # and it came to rest

@@ -6,7 +6,14 @@ import math
 
 import numpy as np
 import pytest
-from test_dyn_support import block, flat_plate, glider, glider_tables, winged_block
+from test_dyn_support import (
+    block,
+    flat_plate,
+    glider,
+    glider_tables,
+    propellor_block,
+    winged_block,
+)
 
 from wingstudio.dynamics import (
     DivergenceError,
@@ -352,3 +359,30 @@ def test_spin_runaway_names_the_link_and_its_largest_load() -> None:
     with pytest.raises(DivergenceError, match=r"link 'block'.*force element 'W'") as info:
         sim.run(5.0)
     assert info.value.element == "link 'block'" and 0 < info.value.time_s < 5.0
+
+
+def test_propellor_pushes_and_twists_about_its_axis() -> None:
+    sim = Simulation(propellor_block())
+    state = sim.initial_state(rpy_rad=(0.0, 0.0, math.pi / 2))       # nose along world +y
+    a, alpha = accelerations(sim, state, {"P": 3.0})
+    np.testing.assert_allclose(a - G_W, [0.0, 6.0, 0.0], atol=1e-9)  # 2 N × 3 on 1 kg
+    np.testing.assert_allclose(alpha, [0.0, 0.3 / 0.01, 0.0], atol=1e-6)  # 0.1 × 3 / I_xx
+    sim.reset(state)
+    load = sim.element_loads()["P"]
+    np.testing.assert_allclose(load.force_W, [0.0, 6.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(load.p_WE, [0.0, 0.1, 0.0], atol=1e-12)
+
+
+def test_input_matrix_propellor_column_includes_its_moment() -> None:
+    sim = Simulation(propellor_block())
+    state = sim.initial_state(rpy_rad=(0.3, 0.2, -0.4), w_WB_W_radps=(0.5, 0.1, 0.0))
+    sim.reset(state)
+    B = sim.input_matrix()
+    sim.step({"P": 2.0})
+    with_propellor = sim.state.v
+    sim.reset(state)
+    sim.step({"P": 0.0})
+    sim.reset(state)
+    sim._skel.setForces(B[:, 0] * 2.0)
+    sim.step()
+    np.testing.assert_allclose(sim.state.v, with_propellor, atol=1e-9)

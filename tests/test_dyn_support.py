@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from wingstudio.model.sim import InputChannel, SimBody, SimJoint, SimModel, SimThruster, SimWing
-from wingstudio.model.views import Geometry, Origin, Thrust, Wing
+from wingstudio.model.views import Geometry, Origin, Propellor, Thrust, Wing
 
 RHO = 1.204
 
@@ -103,4 +103,14 @@ def winged_block(wing_xyz=(0.0, 0.0, 0.0), kind: str = "wing", thrust_axis=None)
         t = Thrust("T", "block", Origin(), tuple(thrust_axis), 1.0, 0.0, 10.0)
         model.thrusters.append(SimThruster(t, "block", pose(), np.asarray(thrust_axis, float)))
         model.inputs.append(InputChannel("T", "thrust", "T", 0.0, 10.0))
+    return model
+
+
+def propellor_block() -> SimModel:
+    """The 1 kg block with a propellor ``P`` 0.1 m ahead of its origin along +x (thrust 2 N and
+    moment 0.1 N·m per unit input, input 0–5) and no wing."""
+    model = block()
+    p = Propellor("P", "block", Origin((0.1, 0, 0)), (1.0, 0, 0), 2.0, 0.1, 0.0, 5.0)
+    model.thrusters.append(SimThruster(p, "block", pose((0.1, 0, 0)), np.array([1.0, 0, 0])))
+    model.inputs.append(InputChannel("P", "propellor", "P", 0.0, 5.0))
     return model
