@@ -386,3 +386,17 @@ def test_input_matrix_propellor_column_includes_its_moment() -> None:
     sim._skel.setForces(B[:, 0] * 2.0)
     sim.step()
     np.testing.assert_allclose(sim.state.v, with_propellor, atol=1e-9)
+
+
+def test_coefficient_tables_are_used_node_for_node_and_their_warnings_kept() -> None:
+    from wingstudio.aero import CoefficientTable, Provenance
+
+    alpha = np.linspace(-math.pi, math.pi, 3601)
+    table = CoefficientTable(2 * np.sin(alpha) * np.cos(alpha), 2 * np.sin(alpha) ** 2,
+                             0 * alpha, area_m2=0.2, chord_m=0.2,
+                             provenance=Provenance(warnings=["XFOIL did not converge"]))
+    sim = Simulation(winged_block(), tables={"W": table})
+    assert sim.table_warnings == ["wing 'W': XFOIL did not converge"]
+    probe = np.radians([-170.0, -3.3, 0.0, 7.77, 45.0, 179.9])
+    for mine, theirs in zip(sim.tables["W"](probe), table.dimensional(probe), strict=True):
+        np.testing.assert_allclose(mine, theirs, rtol=1e-12, atol=1e-15)

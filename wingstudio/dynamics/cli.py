@@ -101,7 +101,7 @@ def simulate_main(args: argparse.Namespace) -> int:
             if problem.severity in ("error", "warning"):
                 print(problem, file=sys.stderr)
         sim = Simulation(doc, planar=args.planar)
-        for warning in sim.built.warnings:
+        for warning in [*sim.table_warnings, *sim.built.warnings]:
             print(f"warning: {warning}", file=sys.stderr)
         sim.reset(sim.initial_state(speed_mps=args.speed,
                                     rpy_rad=(0.0, math.radians(args.pitch_deg), 0.0)))

@@ -249,6 +249,8 @@ class Simulation:
         self.tables: dict[str, UniformTable] = {}
         """The coefficient tables in use by wing name (``"NAME:control_surface"`` for a panel):
         vectorised ``alpha_rad -> (cL, cD, cM)``, reusable as ``tables=`` of another simulation."""
+        self.table_warnings: list[str] = []
+        """Warnings the aero layer attached to the tables (fallbacks, stall checks), by wing."""
         self._aero = aero
         self._build_surfaces(tables or {})
         self._build_thrusters()
@@ -273,6 +275,8 @@ class Simulation:
         if not self._aero:
             return _NO_AERO
         table = tables[key] if key in tables else make()
+        provenance = getattr(table, "provenance", None)
+        self.table_warnings += [f"wing '{key}': {w}" for w in getattr(provenance, "warnings", ())]
         try:
             self.tables[key] = UniformTable.from_table(table)
             return self.tables[key]
