@@ -290,3 +290,26 @@ def test_killed_server_gives_the_edit_back_from_the_autosave(
     wait_until(lambda: page.get_by_label("chord (m)").input_value() == "0.21", 30, "restored")
     shot(page, "autosave-restored")
     page.close()
+
+
+def test_transplant_from_an_old_urdf_shows_its_report(
+    browser, model_copy, start_server, shot, tmp_path: Path
+) -> None:
+    model = model_copy(SAMPLE_PLANE)
+    old = Document.load(model)
+    link = old.links[0].name
+    old.add_collision(link, Geometry.box((0.05, 0.04, 0.03)), None)
+    old_path = tmp_path / "old_plane.urdf"
+    old.save(old_path)
+    server = start_server(model)
+    page = open_studio(browser, server.url)
+    page.locator("input[type=file]").first.set_input_files(str(old_path))
+    page.get_by_text("Transplanted from").wait_for(timeout=30_000)
+    page.get_by_text(re.compile(rf"link '{link}': \d+ collision\(s\) copied")).wait_for()
+    boxes = [c.geometry.size for c in server_doc(model).link(link).collisions]
+    assert (0.05, 0.04, 0.03) in boxes
+    shot(page, "transplanted")
+    page.get_by_role("button", name="Undo").click()
+    wait_until(lambda: (0.05, 0.04, 0.03) not in
+               [c.geometry.size for c in server_doc(model).link(link).collisions], 30, "undo")
+    page.close()

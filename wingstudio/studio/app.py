@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from wingstudio.model import Document, ModelError
+from wingstudio.model import Document, ModelError, transplant
 from wingstudio.model.views import Problem, Wing
 
 from . import commands
@@ -103,6 +103,12 @@ class Studio:
             export = gui.add_button("Export URDF")
             export.on_click(self._export)
             self._export_md = gui.add_markdown("")
+            transplant_from = gui.add_upload_button(
+                "Transplant from… (old URDF)", mime_type=".urdf,.URDF,.xml",
+                hint="copy the old file's collisions and force elements here, by link name",
+            )
+            transplant_from.on_upload(self._transplant)
+            self._transplant_md = gui.add_markdown("")
         with gui.add_folder("View"):
             for label, attr in (("collisions", "show_collisions"),
                                 ("link frames", "show_link_frames"),
@@ -136,7 +142,8 @@ class Studio:
                       autosave, offer)
 
     def stop(self) -> None:
-        """Stop the coefficient and simulation workers and the server."""
+        """Write a pending autosave; stop the coefficient and simulation workers and the server."""
+        self.session.flush()
         self.coefficients.close()
         self.live.close()
         self.server.stop()
@@ -267,6 +274,20 @@ class Studio:
         if event.client is not None:
             event.client.send_file_download(name, data)
 
+    def _transplant(self, event: viser.GuiEvent) -> None:
+        """Run the document's transplant on an uploaded old URDF (one undoable step)."""
+        uploaded = event.target.value
+        try:
+            old = Document.from_string(uploaded.content.decode("utf-8"),
+                                       base_dir=self.session.doc.base_dir)
+            report = self.session.apply(f"transplant from {uploaded.name}",
+                                        lambda doc: transplant(old, doc))
+        except (ModelError, UnicodeDecodeError) as err:
+            self.notify("Transplant refused", f"{uploaded.name}: {err}", event.client)
+            return
+        lines = "\n".join(f"- {line}" for line in report.lines()) or "- nothing to copy"
+        self._transplant_md.content = f"**Transplanted from** `{uploaded.name}`:\n\n{lines}"
+
     # --- document changes -----------------------------------------------------------------------
 
     def _changed(self, change: Change) -> None:
@@ -276,22 +297,24 @@ class Studio:
         self.problems = self._all_problems(self.view.draw(doc, self.selection))
         self.inspector.selection = self.selection
         self.inspector.refresh()
-        self._tree.options = self._tree_options()
+        options = self._tree_options()
+        if self._tree.options != options:
+            self._tree.options = options
         self._tree.value = self.selection.key if self.selection is not None else NONE
         if not self.placing and not (change.merge_key or "").startswith("gizmo"):
             self.gizmo.attach(self.selection, self.view.X_WL)
-        self._model_md.content = self._model_text()
+        _set_content(self._model_md, self._model_text())
         self._refresh_document_panel()
         self.coefficients.update(doc)
 
     def _refresh_document_panel(self) -> None:
         self._undo.disabled = self.session.undo_label() is None
         self._redo.disabled = self.session.redo_label() is None
-        self._history.content = (
+        _set_content(self._history, (
             f"undo: {self.session.undo_label() or '—'}  \nredo: {self.session.redo_label() or '—'}"
             f"  \nrevision {self.session.revision}"
             + (f"  \nautosave: `{self.autosave.path.name}`" if self.autosave else "")
-        )
+        ))
 
     def _offer_autosave(self) -> None:
         assert self.autosave is not None
@@ -320,7 +343,7 @@ class Studio:
     def notify(self, title: str, body: str, client: viser.ClientHandle | None = None) -> None:
         """A notification to ``client`` (or to every tab)."""
         clients = [client] if client is not None else list(self.server.get_clients().values())
-        color = "red" if title in ("Refused", "Export failed") else "blue"
+        color = "red" if title in ("Refused", "Export failed", "Transplant refused") else "blue"
         for c in clients:
             c.add_notification(title, body, color=color, auto_close_seconds=8.0)
 
@@ -361,6 +384,12 @@ class Studio:
         centre = np.mean([X[:3, 3] for X in self.view.X_WL.values()], axis=0)
         self.server.initial_camera.look_at = tuple(centre)
         self.server.initial_camera.position = tuple(centre + scale * np.array([0.9, 1.1, 0.8]))
+
+
+def _set_content(markdown: viser.GuiMarkdownHandle, content: str) -> None:
+    """Send a markdown's text only when it changed (every edit refreshes the panels)."""
+    if markdown.content != content:
+        markdown.content = content
 
 
 def serve(model: str | os.PathLike[str] | None = None, host: str = "127.0.0.1", port: int = 8080,

@@ -34,6 +34,14 @@ class Debouncer:
             self._pending[key] = (timer, action)
             timer.start()
 
+    def cancel(self) -> None:
+        """Drop every pending action."""
+        with self._lock:
+            pending = list(self._pending.values())
+            self._pending.clear()
+        for timer, _ in pending:
+            timer.cancel()
+
     def flush(self) -> None:
         """Run every pending action now, in the calling thread."""
         with self._lock:

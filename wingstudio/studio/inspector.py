@@ -105,7 +105,11 @@ class Inspector:
                 self._title.content = f"**collision {target.index} of link {target.link}**"
                 self._collision_fields(target)
             else:
-                self._title.content = f"**{target.kind} {target.name}** on link {target.parent}"
+                title = f"**{target.kind} {target.name}** on link {target.parent}"
+                if isinstance(target, Wing) and target.origin.has_rotation:
+                    title += ("  \n⚠ this wing carries a rotation (rpy); the gizmo moves it by "
+                              "translation only and keeps it")
+                self._title.content = title
                 self._element_fields(target)
 
     # --- builders -----------------------------------------------------------------------------
@@ -262,11 +266,13 @@ class Inspector:
 
 
 def _none_pattern(target: Any) -> tuple[Any, ...]:
+    """What decides the set of fields (and the title): rebuilt when it changes."""
     if target is None or isinstance(target, Link):
         return ()
     if isinstance(target, Collision):
         return (target.geometry.kind,)
-    return tuple(getattr(target, f.name) is None for f in dataclasses.fields(target))
+    rotated = isinstance(target, Wing) and target.origin.has_rotation
+    return (rotated, *(getattr(target, f.name) is None for f in dataclasses.fields(target)))
 
 
 def _float_text(value: float) -> str:

@@ -299,12 +299,11 @@ class SceneView:
             self._drawn.pop(name).handle.remove()
         for name, node in nodes.items():
             drawn = self._drawn.get(name)
-            wxyz = tf.SO3.from_matrix(node.X_WN[:3, :3]).wxyz
-            position = node.X_WN[:3, 3]
             if drawn is not None and drawn.shape == node.shape:
-                if not np.allclose(drawn.X_WN, node.X_WN, atol=1e-12):
-                    drawn.handle.wxyz = wxyz
-                    drawn.handle.position = position
+                if not np.array_equal(drawn.X_WN, node.X_WN):
+                    if not np.array_equal(drawn.X_WN[:3, :3], node.X_WN[:3, :3]):
+                        drawn.handle.wxyz = tf.SO3.from_matrix(node.X_WN[:3, :3]).wxyz
+                    drawn.handle.position = node.X_WN[:3, 3]
                     drawn.X_WN = node.X_WN
                 if drawn.visible != node.visible:
                     drawn.handle.visible = node.visible
@@ -312,7 +311,7 @@ class SceneView:
                 continue
             if drawn is not None:
                 drawn.handle.remove()
-            handle = node.add(name, wxyz, position)
+            handle = node.add(name, tf.SO3.from_matrix(node.X_WN[:3, :3]).wxyz, node.X_WN[:3, 3])
             handle.visible = node.visible
             if node.select is not None:
                 self._bind_click(handle, node.select)

@@ -2,7 +2,8 @@
 
 Every change goes through :meth:`EditSession.apply`, which snapshots the document text before the
 edit (``doc.to_string()``), so undo and redo restore exact XML. A refused edit (``ModelError``)
-leaves the document and the history untouched.
+leaves the document and the history untouched. The autosave is written after every change; during
+a drag (edits sharing a ``merge_key``) 0.25 s after the last move.
 
 Example::
 
@@ -22,6 +23,7 @@ from typing import TypeVar
 from wingstudio.model import Document
 
 from .autosave import Autosave
+from .debounce import Debouncer
 
 T = TypeVar("T")
 
@@ -57,6 +59,7 @@ class EditSession:
         self._redo: list[_Snapshot] = []
         self._listeners: list[Callable[[Change], None]] = []
         self._lock = threading.RLock()
+        self._autosave_later = Debouncer(0.25)
         self.revision = 0
 
     @property
@@ -132,8 +135,21 @@ class EditSession:
         self.revision += 1
         return self.revision
 
+    def flush(self) -> None:
+        """Write a pending autosave now (a drag's autosave is written 0.25 s after it pauses)."""
+        self._autosave_later.flush()
+
     def _changed(self, change: Change) -> None:
         if self._autosave is not None:
-            self._autosave.write(self._doc.to_string())
+            if change.merge_key is None:
+                self._autosave_later.cancel()
+                self._write_autosave()
+            else:
+                self._autosave_later.call("autosave", self._write_autosave)
         for listener in self._listeners:
             listener(change)
+
+    def _write_autosave(self) -> None:
+        assert self._autosave is not None
+        with self._lock:
+            self._autosave.write(self._doc.to_string())
