@@ -71,8 +71,10 @@ def plotted(page, title: str, series: str, fraction: float) -> float:
     return float(row.locator(".u-value").inner_text())
 
 
-def arrows(wire: WireLog, since_s: float = 0.0) -> list[np.ndarray]:
-    """Every arrows array the page received, as (n_arrows, 2, 3)."""
+def arrows(page, wire: WireLog, since_s: float = 0.0) -> list[np.ndarray]:
+    """Every arrows array the page received, as (n_arrows, 2, 3). Playwright's sync API hands
+    over websocket events only inside its own calls, so this waits briefly in the page first."""
+    page.wait_for_timeout(200)
     return [np.asarray(p, dtype=float).reshape(-1, 2, 3)
             for _, p in wire.updates("/live/arrows", "points", since_s)]
 
@@ -96,7 +98,7 @@ def test_glider_flies_three_seconds_arrows_move_and_height_falls(
 
     t, height, _ = readout(page)
     assert t == pytest.approx(3.0, abs=1e-6)
-    drawn = arrows(wire)
+    drawn = arrows(page, wire)
     assert len(drawn) >= 60, f"only {len(drawn)} arrow updates reached the page in ≥ 3 s"
     assert drawn[0].shape == (4, 2, 3), "lift and drag of the wing and of the elevator"
     lengths = [np.linalg.norm(a[:, 1] - a[:, 0], axis=1) for a in drawn]
@@ -132,25 +134,23 @@ def test_plane_thrust_raises_airspeed_then_edit_reset_play(
     set_field(page, "initial height (m)", "40")
     set_slider(page, "elevator_joint (deg)", "8.5")
     page.get_by_role("button", name="Step (one time step)").click()
-    wait_until(lambda: arrows(wire), 60, "the first arrows")
-    before_edit = arrows(wire)[-1]
-    page.get_by_role("button", name="Play").click()
-    run_until(page, 0.5)
-    t0, _, v0 = readout(page)
-    run_until(page, t0 + 1.0)
-    t1, _, v1 = readout(page)
-    set_slider(page, "propeller", "1")
-    run_until(page, t1 + 1.0)
-    t2, _, v2 = readout(page)
-    shot(page, "01-full-thrust")
-    unpowered = (v1 - v0) / (t1 - t0)
-    powered = (v2 - v1) / (t2 - t1)
-    assert powered > unpowered + 2.0, (unpowered, powered)
-    thrust = arrows(wire)[-1][-1]
+    wait_until(lambda: arrows(page, wire), 60, "the first arrows")
+    before_edit = arrows(page, wire)[-1]
+    v = {}
+    for t_s, thrust in ((1.0, None), (2.0, None), (3.0, "1")):   # deterministic segments
+        if thrust is not None:
+            set_slider(page, "propeller", thrust)
+            page.get_by_text(f"propeller {thrust}", exact=False).wait_for(timeout=10_000)
+        set_field(page, "pause at t (s, 0 = never)", f"{t_s:g}")
+        page.get_by_role("button", name="Play").click()
+        page.get_by_text(f"Paused. t = {t_s:.2f} s").wait_for(timeout=60_000)
+        v[t_s] = readout(page)[2]
+    shot(page, "01-after-a-second-at-full-thrust")
+    unpowered, powered = v[2.0] - v[1.0], v[3.0] - v[2.0]
+    assert powered > unpowered + 2.0, v
+    thrust = arrows(page, wire)[-1][-1]
     assert np.linalg.norm(thrust[1] - thrust[0]) > 0.0, "the thrust arrow is drawn"
 
-    page.get_by_role("button", name="Pause").click()
-    page.get_by_text("Paused.").wait_for(timeout=10_000)
     page.get_by_label("element").click()
     page.get_by_role("option", name="force element left_wing_force", exact=True).click()
     set_field(page, "chord (m)", "0.2")
@@ -162,8 +162,8 @@ def test_plane_thrust_raises_airspeed_then_edit_reset_play(
     page.get_by_text(re.compile("Ready at t = 0")).wait_for(timeout=120_000)
     since = time.monotonic()
     page.get_by_role("button", name="Step (one time step)").click()
-    wait_until(lambda: arrows(wire, since), 60, "the arrows of the rebuilt world")
-    after_edit = arrows(wire, since)[0]
+    wait_until(lambda: arrows(page, wire, since), 60, "the arrows of the rebuilt world")
+    after_edit = arrows(page, wire, since)[0]
     lift_ratio = (np.linalg.norm(after_edit[0, 1] - after_edit[0, 0])
                   / np.linalg.norm(before_edit[0, 1] - before_edit[0, 0]))
     assert lift_ratio == pytest.approx(0.2 / 0.18, rel=0.03), "the left wing's lift ∝ its chord"

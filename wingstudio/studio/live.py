@@ -572,6 +572,7 @@ class LivePanel:
                     future.set_result(command())
                 except Exception as exc:  # the caller sees it through the future
                     future.set_exception(exc)
+            self._apply_inputs()
             if self._playing and self.sim is not None:
                 wall = 0.0 if last_wall is None else min(tick - last_wall, 0.25)
                 last_wall = tick
@@ -614,6 +615,12 @@ class LivePanel:
                 return None
             self._inputs_changed = False
             return dict(self._inputs)
+
+    def _apply_inputs(self) -> None:
+        """Hand moved sliders to the simulation at once (paused too: the arrows follow)."""
+        inputs = self._take_inputs()
+        if inputs is not None and self.sim is not None:
+            self.sim.run(0.0, {k: v for k, v in inputs.items() if k in self.sim.input_names})
 
     def _reset(self) -> None:
         self._playing = False
@@ -684,13 +691,10 @@ class LivePanel:
         crossing = sim.time_s < pause_at - 0.5 * sim.dt_s
         if crossing:
             steps = min(steps, round((pause_at - sim.time_s) / sim.dt_s))
-        inputs = self._take_inputs()
-        u = None if inputs is None else {k: v for k, v in inputs.items() if k in sim.input_names}
         contacts = sim.built.world.getLastCollisionResult
         try:
             for _ in range(steps):
-                sim.step(u)
-                u = None
+                sim.step()
                 self._since_record_s += sim.dt_s
                 if self._since_record_s >= RECORD_EVERY_S - 1e-9:
                     self._since_record_s = 0.0
@@ -733,6 +737,7 @@ class LivePanel:
             self._readout.content = self._readout_text()
             if plots:
                 self._draw_plots()
+        self.server.flush()
 
     def _groups(self, model: SimModel) -> dict[str, list[str]]:
         """The scene groups that follow each body: its links' visuals and collisions (merged
@@ -770,7 +775,20 @@ class LivePanel:
                                                                               strict=True))
         return (f"t = {row[0]:.2f} s · height {row[2]:.2f} m · airspeed {row[1]:.2f} m/s · "
                 f"pitch {row[3]:+.1f}° nose up  \nα: {alphas or '—'}  \n"
-                f"{self._speed_ratio_text()}")
+                f"inputs: {self._inputs_text()}  \n{self._speed_ratio_text()}")
+
+    def _inputs_text(self) -> str:
+        """The inputs the simulation is applying (clamped), in the sliders' units."""
+        if self.sim is None:
+            return "—"
+        shown = []
+        for name, value in zip(self.sim.input_names, self.sim.input, strict=True):
+            slider = self._sliders[name][0] if name in self._sliders else None
+            if slider is not None and slider.factor != 1.0:
+                shown.append(f"{name} {value / slider.factor:.1f}°")
+            else:
+                shown.append(f"{name} {value:.3g}")
+        return ", ".join(shown) or "none"
 
     def _speed_ratio_text(self) -> str:
         ratio = f"{self.realtime_ratio:.2f}" if self.state == "flying" else "—"
