@@ -343,7 +343,8 @@ class LiveScene:
         segments = np.stack([points[:-1], points[1:]], axis=1).astype(np.float32)
         if chunk == len(self._trail_nodes):
             self._trail_nodes.append(self.server.scene.add_line_segments(
-                f"/live/trail/{chunk}", segments, TRAIL_RGB, line_width=2.0))
+                f"/live/trail/{chunk}", segments, TRAIL_RGB, thickness=2.0,
+                thickness_units="screen"))
         else:
             self._trail_nodes[chunk].points = segments
             self._trail_nodes[chunk].colors = np.broadcast_to(
@@ -361,7 +362,8 @@ class LivePanel:
     """The Simulate, Inputs and Telemetry folders, and the worker thread that flies the model.
 
     Commands (:meth:`play`, :meth:`pause`, :meth:`step`, :meth:`reset`, :meth:`csv_bytes`) run in
-    the worker; the methods that return a ``Future`` let a caller wait for them.
+    the worker; each returns a ``Future`` that resolves once the frame showing its outcome (scene,
+    status, readout) has been sent.
     """
 
     def __init__(self, server: viser.ViserServer, session: EditSession, view: SceneView) -> None:
@@ -567,11 +569,12 @@ class LivePanel:
                 commands, self._commands = self._commands, []
                 self._dirty = False
             tick = time.perf_counter()
+            outcomes = []
             for command, future in commands:
                 try:
-                    future.set_result(command())
+                    outcomes.append((future, command(), None))
                 except Exception as exc:  # the caller sees it through the future
-                    future.set_exception(exc)
+                    outcomes.append((future, None, exc))
             self._apply_inputs()
             if self._playing and self.sim is not None:
                 wall = 0.0 if last_wall is None else min(tick - last_wall, 0.25)
@@ -588,6 +591,11 @@ class LivePanel:
             if plots:
                 last_plot = tick
             self._draw(plots)
+            for future, result, error in outcomes:   # resolved once the page was sent the frame
+                if error is None:
+                    future.set_result(result)
+                else:
+                    future.set_exception(error)
             if self._playing:
                 time.sleep(max(0.0, period - (time.perf_counter() - tick)))
 

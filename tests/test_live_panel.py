@@ -1,0 +1,218 @@
+"""The Simulate panel without a browser: sliders, the lift/drag split, and a real Studio flying
+the sample models in real DART (reset, step, play, pause-at, speed factor, ground, divergence,
+edits at reset, CSV)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import shutil
+import socket
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from wingstudio.dynamics import wing_load
+from wingstudio.model import Document
+from wingstudio.studio.app import Studio
+from wingstudio.studio.live import PLOT_POINTS, Telemetry, input_sliders, lift_drag_W
+
+ROOT = Path(__file__).resolve().parents[1]
+GLIDER = ROOT / "sample_models" / "glider" / "glider.urdf"
+PLANE = ROOT / "sample_models" / "plane" / "plane.urdf"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _studio(model: Path, tmp_path: Path) -> Studio:
+    shutil.copytree(model.parent, tmp_path / model.parent.name)
+    return Studio.open(tmp_path / model.parent.name / model.name, port=_free_port())
+
+
+@pytest.fixture
+def glider(tmp_path: Path):
+    studio = _studio(GLIDER, tmp_path)
+    yield studio
+    studio.stop()
+
+
+@pytest.fixture
+def plane(tmp_path: Path):
+    studio = _studio(PLANE, tmp_path)
+    yield studio
+    studio.stop()
+
+
+def _wait_state(studio: Studio, state: str, timeout_s: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while studio.live.state != state:
+        assert time.monotonic() < deadline, f"state {studio.live.state}, not {state}"
+        time.sleep(0.02)
+
+
+# --- pure parts ---------------------------------------------------------------------------------
+
+
+def test_sliders_follow_drakes_input_order_in_degrees_and_thrust_units() -> None:
+    model = Document.load(PLANE).simulation_view()
+    sliders = input_sliders(model)
+    assert [s.name for s in sliders] == [c.name for c in model.inputs]
+    assert [s.label for s in sliders] == ["left_wing_joint (deg)", "right_wing_joint (deg)",
+                                          "elevator_joint (deg)", "rudder_joint (deg)", "propeller"]
+    wing = sliders[0]
+    assert (wing.lower, wing.upper) == (-28.6, 28.6)   # ±0.5 rad, rounded inward
+    assert wing.factor == pytest.approx(math.pi / 180)
+    thrust = sliders[-1]
+    assert (thrust.lower, thrust.upper, thrust.factor) == (0.0, 1.0, 1.0)
+    glider = input_sliders(Document.load(GLIDER).simulation_view())
+    assert [(s.label, s.lower, s.upper) for s in glider] == [("elevator_joint (deg)", -45.8, 45.8)]
+
+
+@pytest.mark.parametrize("alpha_deg", [-170.0, -20.0, 0.0, 7.0, 35.0, 120.0])
+def test_lift_drag_split_matches_the_element_model_terms(alpha_deg: float) -> None:
+    """aero-model.md §4: lift = c_L·V·(v_xz × ŷ), drag = −c_D·V·v_xz; the split of their sum
+    must give each term back, for a wing frame turned arbitrarily in world."""
+    cL, cD = 0.8, 0.15
+    R_WW = Rotation.from_euler("xyz", [0.3, -0.5, 1.1]).as_matrix()
+    a = math.radians(alpha_deg)
+    V = 9.0
+    v_W = R_WW @ np.array([V * math.cos(a), 2.0, -V * math.sin(a)])   # with spanwise flow
+    load = wing_load(R_WW, v_W, lambda alpha: (np.full_like(alpha, cL), np.full_like(alpha, cD),
+                                               np.zeros_like(alpha)))
+    assert float(load.alpha_rad) == pytest.approx(a)
+    y_W = R_WW[:, 1]
+    v_xz = v_W - (v_W @ y_W) * y_W
+    lift, drag = lift_drag_W(load.force_F, R_WW, float(load.alpha_rad))
+    np.testing.assert_allclose(lift, cL * V * np.cross(v_xz, y_W), atol=1e-9)
+    np.testing.assert_allclose(drag, -cD * V * v_xz, atol=1e-9)
+
+
+def test_telemetry_decimation_keeps_the_last_row() -> None:
+    telemetry = Telemetry(["w"])
+    telemetry.rows = [[0.01 * k, 1.0, 2.0, 3.0, 4.0] for k in range(5003)]
+    table = telemetry.decimated()
+    assert len(table) <= PLOT_POINTS + 1
+    assert table[0, 0] == 0.0 and table[-1, 0] == pytest.approx(50.02)
+    assert telemetry.columns == ["t_s", "airspeed_mps", "height_m", "pitch_up_deg", "alpha_deg:w"]
+
+
+# --- a real studio ------------------------------------------------------------------------------
+
+
+def test_studio_builds_the_panel_and_reset_draws_the_edit_pose(glider: Studio) -> None:
+    live = glider.live
+    assert live.state == "idle" and live.sim is None, "nothing is built before it is asked for"
+    live.reset().result(timeout=60)
+    assert live.state == "ready" and live.sim_time_s == 0.0
+    group = glider.server.scene.get_handle_by_name("/visual/fuselage")
+    assert group is not None
+    np.testing.assert_allclose(group.position, 0.0)
+    live.step().result(timeout=10)
+    assert live.state == "paused" and live.sim_time_s == pytest.approx(live.sim.dt_s)
+    time.sleep(0.2)
+    X_WB = live.sim.poses()
+    np.testing.assert_allclose(group.position, (X_WB["fuselage"] @ np.linalg.inv(
+        glider.view.X_WL["fuselage"]))[:3, 3], atol=1e-9)
+    assert group.position[2] == pytest.approx(live.setup.height_m, abs=0.01)
+    elevator = glider.server.scene.get_handle_by_name("/force/elevator_force")
+    np.testing.assert_allclose(elevator.position, (X_WB["elevator"] @ np.linalg.inv(
+        glider.view.X_WL["elevator"]))[:3, 3], atol=1e-9)
+
+
+def test_play_keeps_real_time_and_pause_at_stops_exactly(plane: Studio) -> None:
+    live = plane.live
+    live._height.value = 100.0
+    live._pause_at.value = 1.5
+    live.reset().result(timeout=60)
+    start = time.perf_counter()
+    live.play().result(timeout=10)
+    _wait_state(plane, "paused")
+    wall = time.perf_counter() - start
+    assert live.sim_time_s == pytest.approx(1.5, abs=1e-9)
+    assert 1.3 < wall < 2.5, f"1.5 s simulated took {wall:.2f} s of wall time at 1×"
+    assert live.frames_drawn >= 30 * 1.5 * 0.8, f"{live.frames_drawn} frames in 1.5 s"
+    live._pause_at.value = 3.5
+    live._factor.value = 4.0
+    start = time.perf_counter()
+    live.play().result(timeout=10)
+    _wait_state(plane, "paused")
+    wall = time.perf_counter() - start
+    assert live.sim_time_s == pytest.approx(3.5, abs=1e-9)
+    assert 0.35 < wall < 1.0, f"2 s simulated at 4× took {wall:.2f} s"
+    times = live.telemetry.column("t_s")
+    np.testing.assert_allclose(np.diff(times), 0.01, atol=1e-9)
+
+
+def test_thrust_slider_value_reaches_the_simulation(plane: Studio) -> None:
+    live = plane.live
+    live.reset().result(timeout=60)
+    live.set_input("propeller", 0.75)
+    live.set_input("elevator_joint", math.radians(5.0))
+    live.step().result(timeout=10)
+    np.testing.assert_allclose(live.sim.input, [0.0, 0.0, math.radians(5.0), 0.0, 0.75])
+    thrust = live.sim.element_loads()["propeller"].force_W
+    assert np.linalg.norm(thrust) == pytest.approx(0.75 * 4.0, rel=1e-9)
+    live.set_input("propeller", 5.0)
+    time.sleep(0.2)
+    assert live.sim.input[-1] == 1.0, "the slider clamps to the thrust's limits"
+
+
+def test_ground_contact_stops_the_run_with_a_message(glider: Studio) -> None:
+    live = glider.live
+    live._height.value = 0.3
+    live._factor.value = 4.0
+    live.play().result(timeout=60)
+    _wait_state(glider, "stopped")
+    assert "touched the ground" in live._status.content
+    assert live.sim_time_s < 1.0
+    live.play().result(timeout=10)
+    assert live.state == "stopped", "play after a stop waits for a reset"
+    live.reset().result(timeout=30)
+    assert live.state == "ready" and live.sim_time_s == 0.0
+
+
+def test_divergence_stops_the_run_with_a_message(glider: Studio) -> None:
+    live = glider.live
+    live._speed.value = 1000.0            # above the simulation's runaway limit of 300 m/s
+    live.step().result(timeout=60)
+    assert live.state == "stopped"
+    assert "diverged" in live._status.content and "Press Reset" in live._status.content
+
+
+def test_edits_take_effect_at_reset(plane: Studio) -> None:
+    live = plane.live
+    live.reset().result(timeout=60)
+    live.step().result(timeout=10)
+    wing = "left_wing_force"
+    plane.session.apply("chord", lambda doc: doc.update_force_element(wing, chord_m=0.2))
+    time.sleep(0.2)
+    assert "press Reset to fly it" in live._status.content
+    chord = {w.element.name: w.element.chord_m for w in live.sim.model.wings}
+    assert chord[wing] == 0.18, "the running world is the one that was built"
+    live.reset().result(timeout=120)
+    chord = {w.element.name: w.element.chord_m for w in live.sim.model.wings}
+    assert chord[wing] == 0.2
+    assert "press Reset" not in live._status.content
+
+
+def test_csv_has_the_recorder_columns_every_10_ms(glider: Studio) -> None:
+    live = glider.live
+    assert live.csv_bytes().result(timeout=10) is None, "nothing recorded before a run"
+    live._pause_at.value = 0.5
+    live._factor.value = 4.0
+    live.play().result(timeout=60)
+    _wait_state(glider, "paused")
+    rows = list(csv.reader(io.StringIO(live.csv_bytes().result(timeout=10).decode())))
+    assert rows[0][:4] == ["t", "x", "y", "z"]
+    assert "alpha_deg:wing_force" in rows[0] and "airspeed:elevator_force" in rows[0]
+    times = [float(r[0]) for r in rows[1:]]
+    assert times[0] == 0.0 and times[-1] == pytest.approx(0.5)
+    np.testing.assert_allclose(np.diff(times), 0.01, atol=1e-9)
