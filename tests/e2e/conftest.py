@@ -193,5 +193,6 @@ def shot(request, browser):
     report = getattr(request.node, "report_call", None)
     if report is not None and report.failed:
         for i, page in enumerate(browser.pages):
-            take(page, f"failure-{i}")
-            page.close()
+            if page.url != "about:blank":
+                take(page, f"failure-{i}")
+                page.close()

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import viser
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 from wingstudio.model import Document, Geometry
 from wingstudio.studio.meshes import MeshLibrary
@@ -65,6 +66,20 @@ def open_studio(browser, url: str):
     return page
 
 
+def click_until(page, point: tuple[float, float], text: str, tries: int = 5) -> None:
+    """Click a point of the 3-D view until ``text`` shows (on a loaded machine the first click
+    can land before the last change reached the page's scene)."""
+    for _ in range(tries):
+        time.sleep(1.0)
+        page.mouse.click(*point)
+        try:
+            page.get_by_text(text).wait_for(timeout=5_000)
+            return
+        except PlaywrightTimeout:
+            continue
+    raise AssertionError(f"clicking {point} never showed {text!r}")
+
+
 def row_inputs(page, label: str):
     """The inputs on the row of ``label`` (text and vector fields have no label link)."""
     row = page.locator("div").filter(has=page.get_by_text(label, exact=True))
@@ -96,10 +111,8 @@ def test_user_path_select_move_regenerate_box_undo_export(
 
     # The wing plate lies inside its collision box: hide collisions, then click the plate.
     page.get_by_label("collisions").uncheck()
-    time.sleep(0.5)
     plate_W = X_WW[:3, 3] + X_WW[:3, :3] @ [-0.25 * wing.chord_m, 0.0, 0.0]
-    page.mouse.click(*camera.project(plate_W))
-    page.get_by_text(f"wing {WING}").wait_for(timeout=30_000)
+    click_until(page, camera.project(plate_W), f"wing {WING}")
     assert page.get_by_label("element").input_value() == f"force element {WING}"
     time.sleep(1.0)
     shot(page, "02-wing-selected")
@@ -142,6 +155,14 @@ def test_user_path_select_move_regenerate_box_undo_export(
                and "built in" in coefficient_status(page), 120, "the regenerated table")
     assert server_doc(model).force_element(WING).chord_m == 0.2
     shot(page, "04-chord-regenerated")
+
+    # The last XFOIL and AVL inputs and outputs are viewable.
+    for name, content in (("xfoil/p/cmd.txt", re.compile(r"VISC 15277[78]")),  # Re = V c / ν
+                          ("avl/wing.avl", re.compile("SURFACE"))):
+        page.get_by_label("program file").click()
+        page.get_by_role("option", name=name, exact=True).click()
+        page.get_by_text(content).first.wait_for(timeout=30_000)
+    shot(page, "04b-program-files")
 
     # An invalid chord is refused with a message; the document keeps 0.2.
     chord.fill("-1")
