@@ -213,3 +213,24 @@ def test_gizmo_move_updates_document_scene_and_inspector(plane: Path) -> None:
     finally:
         studio.stop()
 
+
+
+def test_coefficients_rebuild_after_a_chord_change_never_after_a_move(tmp_path: Path) -> None:
+    glider = _copy(ROOT / "sample_models" / "glider" / "glider.urdf", tmp_path)
+    studio = Studio.open(glider, port=_free_port())
+    try:
+        panel = studio.coefficients
+        assert panel.wait(120)
+        built = panel.generation
+        wing = studio.session.doc.wings[0]
+        studio.select(Selection.force_element(wing.name))
+        X_WP = studio.view.X_WL[wing.parent]
+        p_W = X_WP[:3, 3] + X_WP[:3, :3] @ (np.asarray(wing.origin.xyz) + [0.01, 0, 0])
+        studio.gizmo.moved(p_W, np.array([1.0, 0, 0, 0]))
+        assert panel.wait(120) and panel.generation == built
+        studio.session.apply("chord", lambda doc: doc.update_force_element(wing.name, chord_m=0.2))
+        assert panel.wait(120) and panel.generation == built + 1
+        studio.session.undo()
+        assert panel.wait(120) and panel.generation == built + 1, "undo reuses the first table"
+    finally:
+        studio.stop()

@@ -77,21 +77,20 @@ class SelectionGizmo:
 
     def moved(self, position_W: np.ndarray, wxyz_W: np.ndarray, merge_key: str = "") -> None:
         """Apply a gizmo pose (world) to the selection's origin in its parent link."""
-        if self.selection is None:
-            return
-        target = self.selection.resolve(self.session.doc)
-        if target is None or isinstance(target, Link):
-            return
-        X_WG = np.eye(4)
-        X_WG[:3, :3] = tf.SO3(np.asarray(wxyz_W)).as_matrix()
-        X_WG[:3, 3] = position_W
-        X_PG = np.linalg.inv(self._X_WP) @ X_WG
-        xyz = X_PG[:3, 3]
-        if self.snap_m > 0:
-            xyz = np.round(xyz / self.snap_m) * self.snap_m
-        rpy = Origin.from_matrix(X_PG).rpy if self._rotates else target.origin.rpy
-        origin = Origin(tidy(xyz), tidy(rpy) if self._rotates else rpy)
-        commands.set_origin(self.session, self.selection, origin, merge_key or None)
+        with self.session.lock:
+            target = self.selection.resolve(self.session.doc) if self.selection else None
+            if self.selection is None or target is None or isinstance(target, Link):
+                return
+            X_WG = np.eye(4)
+            X_WG[:3, :3] = tf.SO3(np.asarray(wxyz_W)).as_matrix()
+            X_WG[:3, 3] = position_W
+            X_PG = np.linalg.inv(self._X_WP) @ X_WG
+            xyz = X_PG[:3, 3]
+            if self.snap_m > 0:
+                xyz = np.round(xyz / self.snap_m) * self.snap_m
+            rpy = Origin.from_matrix(X_PG).rpy if self._rotates else target.origin.rpy
+            origin = Origin(tidy(xyz), tidy(rpy) if self._rotates else rpy)
+            commands.set_origin(self.session, self.selection, origin, merge_key or None)
 
     def _dragged(self, event: viser.TransformControlsEvent) -> None:
         if event.phase == "start":
