@@ -13,6 +13,7 @@ Example::
 
 from __future__ import annotations
 
+import re
 import threading
 import time
 from dataclasses import dataclass, field
@@ -23,8 +24,9 @@ import numpy as np
 import zstandard
 
 
-def decode_frame(payload: bytes) -> list[dict[str, Any]]:
-    """The messages of one frame, binary placeholders replaced by flat numpy arrays."""
+def decode_frame(payload: bytes) -> tuple[float, list[dict[str, Any]]]:
+    """The server's send time (its ``perf_counter``, s) and the messages of one frame, binary
+    placeholders replaced by flat numpy arrays."""
     inner_size = int.from_bytes(payload[:8], "little")
     compressed_size = int.from_bytes(payload[8:16], "little")
     inner = zstandard.ZstdDecompressor().decompress(payload[16:16 + compressed_size],
@@ -46,14 +48,16 @@ def decode_frame(payload: bytes) -> list[dict[str, Any]]:
             return [resolve(v) for v in value]
         return value
 
-    return [resolve(m) for m in body["messages"]]
+    return float(body["timestampSec"]), [resolve(m) for m in body["messages"]]
 
 
 @dataclass
 class WireLog:
-    """Every frame a page received: ``frames`` as (wall time s, messages)."""
+    """Every frame a page received: ``frames`` as (time handed to Python s, server send time
+    s, messages). Playwright's sync API hands events over only inside its own calls, so the
+    first time is late by up to the caller's polling interval; the second is exact."""
 
-    frames: list[tuple[float, list[dict[str, Any]]]] = field(default_factory=list)
+    frames: list[tuple[float, float, list[dict[str, Any]]]] = field(default_factory=list)
     _lock: threading.Lock = field(default_factory=threading.Lock)
 
     @staticmethod
@@ -66,13 +70,13 @@ class WireLog:
 
     def received(self, payload: bytes | str) -> None:
         if isinstance(payload, bytes):
-            messages = decode_frame(payload)
+            sent_s, messages = decode_frame(payload)
             with self._lock:
-                self.frames.append((time.monotonic(), messages))
+                self.frames.append((time.monotonic(), sent_s, messages))
 
     def messages(self, since_s: float = 0.0) -> list[tuple[float, dict[str, Any]]]:
         with self._lock:
-            return [(t, m) for t, ms in self.frames if t >= since_s for m in ms]
+            return [(t, m) for t, _, ms in self.frames if t >= since_s for m in ms]
 
     def updates(self, name: str, prop: str, since_s: float = 0.0) -> list[tuple[float, Any]]:
         """Values a scene node's ``prop`` was created with or updated to, in order."""
@@ -87,8 +91,22 @@ class WireLog:
         return out
 
     def frames_moving(self, name: str, since_s: float = 0.0) -> list[float]:
-        """Times of the frames that moved node ``name`` (a position message for it)."""
+        """Server send times of the frames that moved node ``name`` (a position message)."""
         with self._lock:
-            return [t for t, ms in self.frames if t >= since_s
+            return [sent for t, sent, ms in self.frames if t >= since_s
                     and any(m["type"] == "SetPositionMessage" and m.get("name") == name
                             for m in ms)]
+
+    def texts(self, pattern: re.Pattern[str], since_s: float = 0.0) -> list[tuple[float, str]]:
+        """(server send time, text) of every GUI update whose text matches ``pattern``."""
+        out = []
+        with self._lock:
+            for t, sent, ms in self.frames:
+                if t < since_s:
+                    continue
+                for m in ms:
+                    if m["type"] != "GuiUpdateMessage":
+                        continue
+                    out += [(sent, v) for v in m.get("updates", {}).values()
+                            if isinstance(v, str) and pattern.search(v)]
+        return out

@@ -54,10 +54,12 @@ LIFT_RGB = (40, 90, 255)
 DRAG_RGB = (230, 30, 30)
 THRUST_RGB = (20, 180, 60)
 TRAIL_RGB = (255, 140, 0)
-FRAME_RATE_HZ = 40.0
+FRAME_RATE_HZ = 50.0
+MAX_CATCH_UP_S = 0.5
 PLOT_RATE_HZ = 4.0
+TEXT_EVERY = 4
 RECORD_EVERY_S = 0.01
-TRAIL_EVERY_S = 0.02
+TRAIL_EVERY_S = 0.1
 TRAIL_CHUNK = 64
 PLOT_POINTS = 800
 GROUND_Z_M = 0.0
@@ -233,6 +235,7 @@ class LiveScene:
         self._arrows: viser.ArrowsHandle | None = None
         self._labels: dict[str, viser.LabelHandle] = {}
         self._trail: list[np.ndarray] = []
+        self._trail_t_s = 0.0
         self._trail_nodes: list[viser.LineSegmentsHandle] = []
         self._moved: set[str] = set()
         self.ground = server.scene.add_grid(
@@ -243,7 +246,7 @@ class LiveScene:
     def show(self, frame: Frame, model: SimModel, links: dict[str, list[str]],
              arrow_m_per_n: float, follow: bool) -> None:
         """Draw ``frame``: ``links`` maps each body to the scene groups that follow it."""
-        with self.server.atomic():
+        with self.server.atomic():  # nested in the panel's frame; alone when called directly
             self._set_flying(True)
             for body, groups in links.items():
                 X_WB = frame.X_WB.get(body)
@@ -260,7 +263,7 @@ class LiveScene:
                         self._moved.add(group)
             self._draw_arrows(frame, arrow_m_per_n)
             self._draw_labels(frame)
-            self._draw_trail(frame.X_WB[model.root][:3, 3])
+            self._draw_trail(frame.X_WB[model.root][:3, 3], frame.t_s)
             if follow:
                 self._follow(frame.X_WB[model.root][:3, 3])
 
@@ -313,7 +316,8 @@ class LiveScene:
                                                         **self._arrow_style)
             return
         self._arrows.points = points
-        self._arrows.colors = colors
+        if not np.array_equal(self._arrows.colors, colors):
+            self._arrows.colors = colors
 
     def _draw_labels(self, frame: Frame) -> None:
         lift_m = 0.05 * (self.view.scale_m or 1.0)
@@ -326,12 +330,16 @@ class LiveScene:
                     f"/live/labels/{name}", text, position=position, font_screen_scale=0.8,
                     anchor="bottom-center")
             else:
-                label.text = text
+                if label.text != text:
+                    label.text = text
                 label.position = position
 
-    def _draw_trail(self, p_WR: np.ndarray) -> None:
-        if self._trail and float(np.linalg.norm(p_WR - self._trail[-1])) < 1e-6:
+    def _draw_trail(self, p_WR: np.ndarray, t_s: float) -> None:
+        """A point every :data:`TRAIL_EVERY_S` of simulated time, in chunks of
+        :data:`TRAIL_CHUNK` points so that an update sends only the last chunk."""
+        if self._trail and t_s - self._trail_t_s < TRAIL_EVERY_S - 1e-9:
             return
+        self._trail_t_s = t_s
         self._trail.append(p_WR.copy())
         if len(self._trail) < 2:
             return
@@ -555,7 +563,8 @@ class LivePanel:
 
     def _loop(self) -> None:
         """Wait for work; while flying, advance by the wall time since the last frame (times the
-        speed factor, at most 0.25 s of it, so a stall does not turn into a burst) and draw."""
+        speed factor, at most :data:`MAX_CATCH_UP_S` of it, so a long stall does not turn into
+        a burst) and draw."""
         period = 1.0 / FRAME_RATE_HZ
         last_wall: float | None = None
         last_plot = 0.0
@@ -577,7 +586,7 @@ class LivePanel:
                     outcomes.append((future, None, exc))
             self._apply_inputs()
             if self._playing and self.sim is not None:
-                wall = 0.0 if last_wall is None else min(tick - last_wall, 0.25)
+                wall = 0.0 if last_wall is None else min(tick - last_wall, MAX_CATCH_UP_S)
                 last_wall = tick
                 self._advance(wall * float(self._factor.value))
                 window = [(w, t) for w, t in window if tick - w < 2.0] + [(tick, self.sim.time_s)]
@@ -732,20 +741,23 @@ class LivePanel:
     # --- drawing --------------------------------------------------------------------------------
 
     def _draw(self, plots: bool) -> None:
-        """One frame: the scene (once the run has started), the status, readout and plots."""
+        """One frame, sent as one batch: the scene (once the run has started); the status and
+        readout every :data:`TEXT_EVERY` frames and with the plots."""
         sim = self.sim
-        if sim is not None and sim.time_s > 0.0:
-            weight_n = GRAVITY_MPS2 * sum(b.mass_kg for b in sim.model.bodies)
-            m_per_n = 0.4 * (self.view.scale_m or 1.0) / max(weight_n, 1e-9)
-            self.scene.show(Frame.of(sim), sim.model, self._groups(sim.model),
-                            m_per_n * float(self._arrow_scale.value), bool(self._follow.value))
-            self.frames_drawn += 1
-        self._status.content = self._status_text()
-        if self.telemetry.rows:
-            self._readout.content = self._readout_text()
-            if plots:
+        with self.server.atomic():
+            if sim is not None and sim.time_s > 0.0:
+                weight_n = GRAVITY_MPS2 * sum(b.mass_kg for b in sim.model.bodies)
+                m_per_n = 0.4 * (self.view.scale_m or 1.0) / max(weight_n, 1e-9)
+                self.scene.show(Frame.of(sim), sim.model, self._groups(sim.model),
+                                m_per_n * float(self._arrow_scale.value), bool(self._follow.value))
+                self.frames_drawn += 1
+            if plots or self.frames_drawn % TEXT_EVERY == 0:
+                self._status.content = self._status_text()
+                if self.telemetry.rows:
+                    self._readout.content = self._readout_text()
+            if plots and self.telemetry.rows:
                 self._draw_plots()
-        self.server.flush()
+        self.server.flush()   # out now, as one websocket frame, rather than in viser's next window
 
     def _groups(self, model: SimModel) -> dict[str, list[str]]:
         """The scene groups that follow each body: its links' visuals and collisions (merged
