@@ -7,8 +7,8 @@ flies the model like a user: initial height 100 m, elevator and throttle set on 
 
 - scene updates per second received: websocket frames, decoded, that moved the root link's
   meshes, per second (target ≥ 30), timed by the send stamp viser puts in every frame;
-- simulated / wall time (target 1.00: real time kept), from the readouts ("t = … s") the page
-  received and their send stamps.
+- simulated / wall time (target 1.00: real time kept), from the first and last readouts
+  ("t = … s") the page received while the model flew, and their send stamps.
 
     .venv/bin/python benchmarks/bench_live.py [MODEL] [--seconds 10]
 """
@@ -76,6 +76,7 @@ def main() -> None:
             moved = wire.frames_moving(f"/visual/{model_root(model)}", since)
             clock = [(sent, float(READOUT.search(text).group(1)))
                      for sent, text in wire.texts(READOUT, since)]
+            clock = [(sent, t) for sent, t in clock if 0.0 < t < args.seconds - 1e-3]  # flying
             context.close()
     finally:
         server.stop()
