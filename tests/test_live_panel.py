@@ -18,6 +18,7 @@ from scipy.spatial.transform import Rotation
 
 from wingstudio.dynamics import wing_load
 from wingstudio.model import Document
+from wingstudio.studio import commands
 from wingstudio.studio.app import Studio
 from wingstudio.studio.live import PLOT_POINTS, Telemetry, input_sliders, lift_drag_W
 
@@ -216,3 +217,31 @@ def test_csv_has_the_recorder_columns_every_10_ms(glider: Studio) -> None:
     times = [float(r[0]) for r in rows[1:]]
     assert times[0] == 0.0 and times[-1] == pytest.approx(0.5)
     np.testing.assert_allclose(np.diff(times), 0.01, atol=1e-9)
+
+
+def test_planar_mode_flies_in_the_x_z_plane(glider: Studio) -> None:
+    live = glider.live
+    live._mode.value = "planar (x-z)"
+    live._pitch.value = 5.0
+    live._pause_at.value = 0.5
+    live._factor.value = 4.0
+    live.set_input("elevator_joint", 0.1)
+    live.reset().result(timeout=60)
+    assert live.sim.planar
+    assert live.sim.root_rpy_rad()[1] == pytest.approx(-math.radians(5.0)), "nose up is −pitch"
+    live.play().result(timeout=10)
+    _wait_state(glider, "paused")
+    p_WB = live.sim.root_pose()[:3, 3]
+    assert p_WB[0] > 2.0 and p_WB[1] == pytest.approx(0.0, abs=1e-12)
+    assert live.telemetry.column("pitch_up_deg")[0] == pytest.approx(5.0)
+
+
+def test_sliders_rebuilt_for_a_new_input_keep_the_old_values(plane: Studio) -> None:
+    live = plane.live
+    live.set_input("propeller", 0.5)
+    live.reset().result(timeout=60)
+    added = commands.add_thrust(plane.session, "fuselage")
+    live.reset().result(timeout=60)
+    assert live.sim.input_names[-2:] == ["propeller", added]
+    assert live.sim.input[-2] == 0.5, "the propeller slider kept its value"
+    assert live._sliders[added][1].value == 0.0

@@ -481,16 +481,18 @@ class LivePanel:
         self._rebuild_plots([w.element.name for w in model.wings])
 
     def _rebuild_sliders(self, model: SimModel) -> None:
+        """Sliders for the model's inputs; an input kept across an edit keeps its value."""
         sliders = input_sliders(model)
         if [s for s, _ in self._sliders.values()] == sliders:
             return
+        shown = {name: float(handle.value) for name, (_, handle) in self._sliders.items()}
         for _, handle in self._sliders.values():
             handle.remove()
         self._sliders = {}
         self._inputs = {}
         with self._inputs_folder:
             for s in sliders:
-                initial = float(np.clip(0.0, s.lower, s.upper))
+                initial = float(np.clip(shown.get(s.name, 0.0), s.lower, s.upper))
                 handle = self.server.gui.add_slider(s.label, s.lower, s.upper, s.step, initial)
                 handle.on_update(lambda _, s=s, h=handle: self._slider_moved(s, h))
                 self._sliders[s.name] = (s, handle)
@@ -584,18 +586,22 @@ class LivePanel:
                     outcomes.append((future, command(), None))
                 except Exception as exc:  # the caller sees it through the future
                     outcomes.append((future, None, exc))
-            self._apply_inputs()
-            if self._playing and self.sim is not None:
-                wall = 0.0 if last_wall is None else min(tick - last_wall, MAX_CATCH_UP_S)
-                last_wall = tick
-                self._advance(wall * float(self._factor.value))
-                window = [(w, t) for w, t in window if tick - w < 2.0] + [(tick, self.sim.time_s)]
-                if len(window) > 1 and window[-1][0] > window[0][0]:
-                    self.realtime_ratio = ((window[-1][1] - window[0][1])
-                                           / (window[-1][0] - window[0][0]))
-            else:
-                last_wall = None
-                window = []
+            try:
+                self._apply_inputs()
+                if self._playing and self.sim is not None:
+                    wall = 0.0 if last_wall is None else min(tick - last_wall, MAX_CATCH_UP_S)
+                    last_wall = tick
+                    self._advance(wall * float(self._factor.value))
+                    window = [(w, t) for w, t in window if tick - w < 2.0] + [
+                        (tick, self.sim.time_s)]
+                    if len(window) > 1 and window[-1][0] > window[0][0]:
+                        self.realtime_ratio = ((window[-1][1] - window[0][1])
+                                               / (window[-1][0] - window[0][0]))
+                else:
+                    last_wall = None
+                    window = []
+            except SimulationError as exc:   # e.g. an input the model refuses
+                self._stop("could not go on", f"{exc}. Press Reset to start again.")
             plots = not self._playing or tick - last_plot >= 1.0 / PLOT_RATE_HZ
             if plots:
                 last_plot = tick
