@@ -222,8 +222,9 @@ class LiveScene:
     Example::
 
         scene = LiveScene(server, view)
-        scene.show(Frame.of(sim), sim.model, arrow_m_per_n=0.05, follow=True)
-        scene.rest(doc_links)                   # back to the edit pose
+        scene.show(Frame.of(sim), sim.model, {"fuselage": ["/visual/fuselage"]},
+                   arrow_m_per_n=0.05, follow=True)
+        scene.rest()                            # back to the edit pose
     """
 
     def __init__(self, server: viser.ViserServer, view: SceneView) -> None:
