@@ -41,8 +41,10 @@ def wait_until(condition: Callable[[], object], timeout_s: float = 30.0, what: s
 
 
 def server_doc(model: Path) -> Document:
-    """The server's document as its autosave holds it (written after every change)."""
+    """The server's document as its autosave holds it (written after every change; before the
+    first change there is none)."""
     autosave = model.with_name(f"{model.stem}.autosave{model.suffix}")
+    wait_until(autosave.exists, 30, f"{autosave.name} to be written")
     return Document.from_string(autosave.read_text(), base_dir=model.parent, path=model)
 
 
@@ -279,6 +281,12 @@ def test_two_tabs_edit_one_document(browser, model_copy, start_server, shot) -> 
     second.get_by_role("button", name="Undo").click()
     wait_until(lambda: first.get_by_label("span (m)").input_value() == "0.4", 30, "undo in tab one")
     assert server_doc(model).force_element(WING).span_m == 0.4
+    name = row_inputs(first, "name").first
+    name.fill("port_wing_force")
+    name.press("Tab")
+    second.get_by_text("wing port_wing_force").wait_for(timeout=30_000)
+    assert second.get_by_label("element").input_value() == "force element port_wing_force"
+    assert [w.name for w in server_doc(model).wings][0] == "port_wing_force"
     shot(first, "tab-one")
     shot(second, "tab-two")
     first.close()

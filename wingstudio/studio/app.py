@@ -90,7 +90,7 @@ class Studio:
             add_thrust.on_click(lambda e: self._command(e, self._add_thrust))
             snap = gui.add_number("gizmo snap (m, 0 = off)", 0.0, min=0.0, step=0.001)
             snap.on_update(lambda e: setattr(self.gizmo, "snap_m", float(snap.value)))
-        self.inspector = Inspector(gui, session, self.notify)
+        self.inspector = Inspector(gui, session, self.notify, self.select)
         self.coefficients = CoefficientPanel(gui, session.doc.base_dir)
         with gui.add_folder("Document"):
             self._undo = gui.add_button("Undo")

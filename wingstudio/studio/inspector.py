@@ -2,10 +2,11 @@
 
 A field edit is debounced (typing ``0.25`` commits once), then sent through the document's edit
 API; a refused value is reported to the user and the field goes back to the document's value.
+Renaming an element re-selects it under its new name through ``select``.
 
 Example::
 
-    inspector = Inspector(server.gui, session, notify=print)
+    inspector = Inspector(server.gui, session, notify=print, select=studio.select)
     inspector.show(Selection.force_element("LeftWing_force"))
     inspector.refresh()          # after any document change
 """
@@ -54,10 +55,11 @@ class Inspector:
     container."""
 
     def __init__(self, gui: viser.GuiApi, session: EditSession, notify: Notify,
-                 debounce_s: float = 0.4) -> None:
+                 select: Callable[[Selection], None], debounce_s: float = 0.4) -> None:
         self.gui = gui
         self.session = session
         self.notify = notify
+        self.select = select
         self.selection: Selection | None = None
         self.debouncer = Debouncer(debounce_s)
         self._folder = gui.add_folder("Inspector")
@@ -242,11 +244,12 @@ class Inspector:
                 self.refresh()
 
     def _apply(self, label: str, edit: Callable[[Any], Any]) -> None:
+        before = self.selection
         result = self.session.apply(label, edit)
-        if self.selection is not None and self.selection.kind == "force_element":
-            new_name = getattr(result, "name", self.selection.name)
-            if new_name != self.selection.name:
-                self.show(Selection.force_element(new_name))
+        if before is not None and before.kind == "force_element":
+            new_name = getattr(result, "name", before.name)
+            if new_name != before.name:
+                self.select(Selection.force_element(new_name))
 
     def _profile_uploaded(self, name: str, event: viser.GuiEvent) -> None:
         """Save an uploaded profile file into the model folder and point the wing at it."""
