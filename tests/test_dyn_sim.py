@@ -168,6 +168,14 @@ def test_simulator_loads_match_the_reference_force_functions() -> None:
             np.testing.assert_allclose(loads[w.element.name].p_WE, X_WW[:3, 3], atol=1e-12)
             assert sim.wing_flow()[w.element.name][0] == pytest.approx(float(ref.alpha_rad),
                                                                       abs=1e-9)
+            # lift and drag: §4's two terms, c_D·V·(−v_xz) and c_L·V·(v_xz × ŷ)
+            y = X_WW[:3, 1]
+            v_xz = v_WoW - (v_WoW @ y) * y
+            V = np.linalg.norm(v_xz)
+            cl, cd, _ = tables[w.element.name](float(ref.alpha_rad))
+            load = loads[w.element.name]
+            np.testing.assert_allclose(load.drag_W, -cd * V * v_xz, atol=1e-4 * V * V + 1e-12)
+            np.testing.assert_allclose(load.lift_W, cl * V * np.cross(v_xz, y), atol=1e-4 * V * V + 1e-12)
 
 
 def test_newton_total_force_is_mass_times_com_acceleration() -> None:
@@ -273,7 +281,10 @@ def test_input_matrix_thrust_column_is_the_generalised_thrust_force() -> None:
 def test_ground_stops_a_falling_block() -> None:
     sim = Simulation(block(), aero=False, ground_z_m=0.0)
     sim.reset(sim.initial_state(p_WB_m=(0.0, 0.0, 0.5)))
-    sim.run(1.5)
+    sim.run(0.1)
+    assert not sim.in_contact()  # ½·g·0.1² ≈ 5 cm of its 40 cm fall
+    sim.run(1.4)
+    assert sim.in_contact()
     assert sim.root_pose()[2, 3] == pytest.approx(0.1, abs=0.02)   # resting on its 0.2 m box
 
 

@@ -14,13 +14,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
-from wingstudio.dynamics import wing_load
 from wingstudio.model import Document
 from wingstudio.studio import commands
 from wingstudio.studio.app import Studio
-from wingstudio.studio.live import PLOT_POINTS, Telemetry, input_sliders, lift_drag_W
+from wingstudio.studio.live import PLOT_POINTS, Telemetry, input_sliders
 
 ROOT = Path(__file__).resolve().parents[1]
 GLIDER = ROOT / "sample_models" / "glider" / "glider.urdf"
@@ -75,25 +73,6 @@ def test_sliders_follow_drakes_input_order_in_degrees_and_thrust_units() -> None
     assert (thrust.lower, thrust.upper, thrust.factor) == (0.0, 1.0, 1.0)
     glider = input_sliders(Document.load(GLIDER).simulation_view())
     assert [(s.label, s.lower, s.upper) for s in glider] == [("elevator_joint (deg)", -45.8, 45.8)]
-
-
-@pytest.mark.parametrize("alpha_deg", [-170.0, -20.0, 0.0, 7.0, 35.0, 120.0])
-def test_lift_drag_split_matches_the_element_model_terms(alpha_deg: float) -> None:
-    """aero-model.md §4: lift = c_L·V·(v_xz × ŷ), drag = −c_D·V·v_xz; the split of their sum
-    must give each term back, for a wing frame turned arbitrarily in world."""
-    cL, cD = 0.8, 0.15
-    R_WW = Rotation.from_euler("xyz", [0.3, -0.5, 1.1]).as_matrix()
-    a = math.radians(alpha_deg)
-    V = 9.0
-    v_W = R_WW @ np.array([V * math.cos(a), 2.0, -V * math.sin(a)])   # with spanwise flow
-    load = wing_load(R_WW, v_W, lambda alpha: (np.full_like(alpha, cL), np.full_like(alpha, cD),
-                                               np.zeros_like(alpha)))
-    assert float(load.alpha_rad) == pytest.approx(a)
-    y_W = R_WW[:, 1]
-    v_xz = v_W - (v_W @ y_W) * y_W
-    lift, drag = lift_drag_W(load.force_F, R_WW, float(load.alpha_rad))
-    np.testing.assert_allclose(lift, cL * V * np.cross(v_xz, y_W), atol=1e-9)
-    np.testing.assert_allclose(drag, -cD * V * v_xz, atol=1e-9)
 
 
 def test_telemetry_decimation_keeps_the_last_row() -> None:

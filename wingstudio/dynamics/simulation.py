@@ -129,11 +129,15 @@ class State:
 @dataclass(frozen=True)
 class ElementLoad:
     """One force element's load in world: ``force_W`` (N) applied at ``p_WE`` (its origin, m) and
-    ``moment_W`` (N·m) about that point."""
+    ``moment_W`` (N·m) about that point. For a wing, ``drag_W`` is the force's component along
+    the flow at its origin (the air's velocity relative to the wing, in the wing's x-z plane) and
+    ``lift_W`` the rest, perpendicular to it; for a thruster both are zero."""
 
     p_WE: np.ndarray
     force_W: np.ndarray
     moment_W: np.ndarray
+    lift_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    drag_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 @dataclass
@@ -775,10 +779,21 @@ class Simulation:
             p_W = p + R @ s.X_BS[:3, 3]
             out[s.element] = ElementLoad(e.p_WE, e.force_W + f_W,
                                          e.moment_W + m_W + np.cross(p_W - e.p_WE, f_W))
+        for k, (s, w) in enumerate(zip(self._wing_surfaces, self.model.wings, strict=True)):
+            e = out[w.element.name]
+            a = float(self.alpha_rad[k])
+            R_WS = X_list[s.body][:3, :3] @ s.X_BS[:3, :3]
+            d_W = -R_WS @ np.array([math.cos(a), 0.0, -math.sin(a)])  # downstream: along the drag
+            drag = float(e.force_W @ d_W) * d_W
+            out[w.element.name] = ElementLoad(e.p_WE, e.force_W, e.moment_W, e.force_W - drag, drag)
         for name, b, p_B, f_B, m_B in self._thrust_B:
             R, p = X_list[b][:3, :3], X_list[b][:3, 3]
             out[name] = ElementLoad(p + R @ p_B, R @ f_B, R @ m_B)
         return out
+
+    def in_contact(self) -> bool:
+        """Whether the collision geometry touched the ground in the last step."""
+        return self._world.getLastCollisionResult().getNumContacts() > 0
 
     def input_matrix(self) -> np.ndarray:
         """The control-affine map ``B(q)`` (n_v × n_u): generalised force per unit input.

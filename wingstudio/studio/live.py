@@ -124,24 +124,6 @@ def input_sliders(model: SimModel) -> list[Slider]:
     return out
 
 
-def lift_drag_W(force_W: np.ndarray, R_WW: np.ndarray, alpha_rad: float
-                ) -> tuple[np.ndarray, np.ndarray]:
-    """Split a wing's aerodynamic force (world) into lift and drag for drawing.
-
-    The wing meets the air at ``alpha_rad`` in its x-z plane (aero-model.md §4: α = atan2(−v_z,
-    v_x) with v the wing origin's velocity relative to the air, in the wing frame W), so the
-    drag direction is ``−R_WW·(cos α, 0, −sin α)``. Drag is the force's component along it, lift
-    the rest (perpendicular to the flow).
-
-    Example::
-
-        lift, drag = lift_drag_W(np.array([-0.1, 0, 2.0]), np.eye(3), 0.0)   # (0,0,2), (−0.1,0,0)
-    """
-    d_W = -R_WW @ np.array([math.cos(alpha_rad), 0.0, -math.sin(alpha_rad)])
-    drag = float(force_W @ d_W) * d_W
-    return force_W - drag, drag
-
-
 @dataclass(frozen=True)
 class Frame:
     """What one drawing shows, taken from the simulation in the worker thread.
@@ -167,9 +149,7 @@ class Frame:
             name = w.element.name
             alpha, speed = flow[name]
             load = loads[name]
-            R_WW = X_WB[w.body][:3, :3] @ np.asarray(w.X_BW)[:3, :3]
-            lift, drag = lift_drag_W(load.force_W, R_WW, alpha)
-            arrows += [(load.p_WE, lift, LIFT_RGB), (load.p_WE, drag, DRAG_RGB)]
+            arrows += [(load.p_WE, load.lift_W, LIFT_RGB), (load.p_WE, load.drag_W, DRAG_RGB)]
             wings.append((name, load.p_WE, alpha, speed))
         for t in sim.model.thrusters:
             load = loads[t.element.name]
@@ -629,7 +609,7 @@ class LivePanel:
         joints = {c.target: inputs[c.name] for c in model.inputs
                   if c.kind == "joint" and c.name in inputs}
         sim.reset(setup.state(sim, joints))
-        sim.run(0.0, inputs)
+        sim.set_input(inputs)
         return sim
 
     def _take_inputs(self, force: bool = False) -> dict[str, float] | None:
@@ -644,7 +624,7 @@ class LivePanel:
         """Hand moved sliders to the simulation at once (paused too: the arrows follow)."""
         inputs = self._take_inputs()
         if inputs is not None and self.sim is not None:
-            self.sim.run(0.0, {k: v for k, v in inputs.items() if k in self.sim.input_names})
+            self.sim.set_input({k: v for k, v in inputs.items() if k in self.sim.input_names})
 
     def _reset(self) -> None:
         self._playing = False
@@ -715,7 +695,6 @@ class LivePanel:
         crossing = sim.time_s < pause_at - 0.5 * sim.dt_s
         if crossing:
             steps = min(steps, round((pause_at - sim.time_s) / sim.dt_s))
-        contacts = sim.built.world.getLastCollisionResult
         try:
             for _ in range(steps):
                 sim.step()
@@ -724,7 +703,7 @@ class LivePanel:
                     self._since_record_s = 0.0
                     self.recorder.record()
                     self.telemetry.sample(sim)
-                if contacts().getNumContacts() > 0:
+                if sim.in_contact():
                     self._stop("touched the ground",
                                f"at t = {sim.time_s:.2f} s, {sim.root_pose()[0, 3]:.1f} m "
                                "downrange. Press Reset to fly again.")
