@@ -72,50 +72,13 @@ class Studio:
             self._model_md = gui.add_markdown(self._model_text())
             gui.add_markdown(LEGEND)
         with gui.add_folder("Select and edit"):
-            self._tree = gui.add_dropdown("element", self._tree_options(), initial_value=NONE)
-            self._tree.on_update(self._tree_changed)
-            self._place = gui.add_button("Place on mesh", hint="then click the model's surface")
-            self._place.on_click(self._toggle_place)
-            self._fit = gui.add_button("Fit box to link mesh")
-            self._fit.on_click(self._fit_box)
-            self._mirror = gui.add_button("Mirror y → −y")
-            self._mirror.on_click(lambda e: self._command(e, self._mirror_selected))
-            self._delete = gui.add_button("Delete", color="red")
-            self._delete.on_click(lambda e: self._command(e, self._delete_selected))
-            add_box = gui.add_button("Add collision box")
-            add_box.on_click(lambda e: self._command(e, self._add_box))
-            add_wing = gui.add_button("Add wing")
-            add_wing.on_click(lambda e: self._command(e, self._add_wing))
-            add_thrust = gui.add_button("Add thrust")
-            add_thrust.on_click(lambda e: self._command(e, self._add_thrust))
-            snap = gui.add_number("gizmo snap (m, 0 = off)", 0.0, min=0.0, step=0.001)
-            snap.on_update(lambda e: setattr(self.gizmo, "snap_m", float(snap.value)))
+            self._build_edit_panel(gui)
         self.inspector = Inspector(gui, session, self.notify, self.select)
         self.coefficients = CoefficientPanel(gui, session.doc.base_dir)
         with gui.add_folder("Document"):
-            self._undo = gui.add_button("Undo")
-            self._undo.on_click(lambda e: self._command(e, self.session.undo))
-            self._redo = gui.add_button("Redo")
-            self._redo.on_click(lambda e: self._command(e, self.session.redo))
-            self._history = gui.add_markdown("")
-            default_name = session.doc.path.name if session.doc.path else "model.urdf"
-            self._export_name = gui.add_text("export as (file name)", default_name)
-            export = gui.add_button("Export URDF")
-            export.on_click(self._export)
-            self._export_md = gui.add_markdown("")
-            transplant_from = gui.add_upload_button(
-                "Transplant from… (old URDF)", mime_type=".urdf,.URDF,.xml",
-                hint="copy the old file's collisions and force elements here, by link name",
-            )
-            transplant_from.on_upload(self._transplant)
-            self._transplant_md = gui.add_markdown("")
+            self._build_document_panel(gui)
         with gui.add_folder("View"):
-            for label, attr in (("collisions", "show_collisions"),
-                                ("link frames", "show_link_frames"),
-                                ("joint axes", "show_joint_axes")):
-                self._toggle(label, attr)
-            opacity = gui.add_slider("visual opacity", 0.0, 1.0, 0.05, 1.0)
-            opacity.on_update(lambda e: self._set_view("visual_opacity", float(opacity.value)))
+            self._build_view_panel(gui)
         self.live = LivePanel(server, session, self.view)
 
         session.on_change(self._changed)
@@ -147,6 +110,49 @@ class Studio:
         self.coefficients.close()
         self.live.close()
         self.server.stop()
+
+    # --- panels ---------------------------------------------------------------------------------
+
+    def _build_edit_panel(self, gui: viser.GuiApi) -> None:
+        self._tree = gui.add_dropdown("element", self._tree_options(), initial_value=NONE)
+        self._tree.on_update(self._tree_changed)
+        self._place = gui.add_button("Place on mesh", hint="then click the model's surface")
+        self._place.on_click(self._toggle_place)
+        gui.add_button("Fit box to link mesh").on_click(self._fit_box)
+        actions = (("Mirror y → −y", self._mirror_selected), ("Delete", self._delete_selected),
+                   ("Add collision box", self._add_box), ("Add wing", self._add_wing),
+                   ("Add thrust", self._add_thrust))
+        for label, action in actions:
+            button = gui.add_button(label, color="red" if label == "Delete" else None)
+            button.on_click(lambda e, action=action: self._command(e, action))
+        snap = gui.add_number("gizmo snap (m, 0 = off)", 0.0, min=0.0, step=0.001)
+        snap.on_update(lambda e: setattr(self.gizmo, "snap_m", float(snap.value)))
+
+    def _build_document_panel(self, gui: viser.GuiApi) -> None:
+        self._undo = gui.add_button("Undo")
+        self._undo.on_click(lambda e: self._command(e, self.session.undo))
+        self._redo = gui.add_button("Redo")
+        self._redo.on_click(lambda e: self._command(e, self.session.redo))
+        self._history = gui.add_markdown("")
+        doc = self.session.doc
+        default_name = doc.path.name if doc.path else "model.urdf"
+        self._export_name = gui.add_text("export as (file name)", default_name)
+        gui.add_button("Export URDF").on_click(self._export)
+        self._export_md = gui.add_markdown("")
+        transplant_from = gui.add_upload_button(
+            "Transplant from… (old URDF)", mime_type=".urdf,.URDF,.xml",
+            hint="copy the old file's collisions and force elements here, by link name",
+        )
+        transplant_from.on_upload(self._transplant)
+        self._transplant_md = gui.add_markdown("")
+
+    def _build_view_panel(self, gui: viser.GuiApi) -> None:
+        for label, attr in (("collisions", "show_collisions"),
+                            ("link frames", "show_link_frames"),
+                            ("joint axes", "show_joint_axes")):
+            self._toggle(label, attr)
+        opacity = gui.add_slider("visual opacity", 0.0, 1.0, 0.05, 1.0)
+        opacity.on_update(lambda e: self._set_view("visual_opacity", float(opacity.value)))
 
     # --- selection ------------------------------------------------------------------------------
 
