@@ -342,3 +342,34 @@ def test_transplant_from_an_old_urdf_shows_its_report(
     wait_until(lambda: (0.05, 0.04, 0.03) not in
                [c.geometry.size for c in server_doc(model).link(link).collisions], 30, "undo")
     page.close()
+
+
+def test_upload_a_profile_for_a_wing(browser, model_copy, start_server, shot, tmp_path) -> None:
+    model = model_copy(SAMPLE_PLANE)
+    foil = tmp_path / "my_foil.dat"
+    foil.write_text((DRAKE_PLANE.parent / "ht23.dat").read_text())
+    server = start_server(model)
+    page = open_studio(browser, server.url)
+    page.get_by_label("element").click()
+    page.get_by_role("option", name=f"force element {WING}", exact=True).click()
+    page.get_by_text(f"wing {WING}").wait_for()
+    page.get_by_role("button", name="Upload profile (.dat/.mat/.csv)").wait_for()
+    page.locator("input[type=file]").first.set_input_files(str(foil))
+    wait_until(lambda: server_doc(model).force_element(WING).profile == "my_foil.dat", 30,
+               "the wing to use the uploaded profile")
+    assert (model.parent / "my_foil.dat").read_text() == foil.read_text()
+    wait_until(lambda: row_inputs(page, "profile").first.input_value() == "my_foil.dat", 30,
+               "the profile field")
+    page.get_by_text(re.compile(r"my_foil\.dat, chord")).wait_for()
+    wait_until(lambda: "built in" in coefficient_status(page), 120, "the table of the new profile")
+    shot(page, "profile-uploaded")
+
+    # A different file of the same name never overwrites the first.
+    other = tmp_path / "other" / "my_foil.dat"
+    other.parent.mkdir()
+    other.write_text((SAMPLE_PLANE.parent / "naca0010.dat").read_text())
+    page.locator("input[type=file]").first.set_input_files(str(other))
+    wait_until(lambda: server_doc(model).force_element(WING).profile == "my_foil-2.dat", 30,
+               "the second upload under a new name")
+    assert (model.parent / "my_foil.dat").read_text() == (DRAKE_PLANE.parent / "ht23.dat").read_text()
+    page.close()

@@ -252,20 +252,31 @@ class Inspector:
                 self.select(Selection.force_element(new_name))
 
     def _profile_uploaded(self, name: str, event: viser.GuiEvent) -> None:
-        """Save an uploaded profile file into the model folder and point the wing at it."""
+        """Save an uploaded profile file into the model folder (never over a different file of the
+        same name) and point the wing at it."""
         uploaded = event.target.value
         filename = Path(uploaded.name).name
         if Path(filename).suffix.lower() not in PROFILE_UPLOADS:
             self.notify("Refused", f"{filename}: a profile is a .dat, .mat or .csv file",
                         event.client)
             return
-        path = self.session.doc.base_dir / filename
+        path = _free_path(self.session.doc.base_dir / filename, uploaded.content)
         path.write_bytes(uploaded.content)
+        filename = path.name
         try:
             self._apply(f"profile of {name} from {filename}",
                         lambda doc: doc.update_force_element(name, profile=filename))
         except ModelError as err:
             self.notify("Refused", str(err), event.client)
+
+
+def _free_path(path: Path, content: bytes) -> Path:
+    """``path``, or ``stem-2.ext``, ``stem-3.ext``… when a different file has that name."""
+    candidate, n = path, 1
+    while candidate.exists() and candidate.read_bytes() != content:
+        n += 1
+        candidate = path.with_name(f"{path.stem}-{n}{path.suffix}")
+    return candidate
 
 
 def _none_pattern(target: Any) -> tuple[Any, ...]:
