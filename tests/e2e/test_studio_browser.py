@@ -111,8 +111,8 @@ def test_user_path_select_move_regenerate_box_undo_export(
     page = open_studio(browser, server.url + camera.query())
     shot(page, "01-opened")
 
-    # The wing plate lies inside its collision box: hide collisions, then click the plate.
-    page.get_by_label("collisions").uncheck()
+    # The wing plate lies inside its collision box: let clicks go through boxes, click the plate.
+    page.get_by_label("click selects collisions").uncheck()
     plate_W = X_WW[:3, 3] + X_WW[:3, :3] @ [-0.25 * wing.chord_m, 0.0, 0.0]
     click_until(page, camera.project(plate_W), f"wing {WING}")
     assert page.get_by_label("element").input_value() == f"force element {WING}"
@@ -178,7 +178,6 @@ def test_user_path_select_move_regenerate_box_undo_export(
     page.get_by_role("button", name="Add collision box").click()
     page.get_by_text(f"collision 1 of link {wing.parent}").wait_for(timeout=30_000)
     assert len(server_doc(model).link(wing.parent).collisions) == 2
-    page.get_by_label("collisions").check()
     time.sleep(1.0)
     shot(page, "06-box-added")
     page.get_by_role("button", name="Undo").click()

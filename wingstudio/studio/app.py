@@ -148,6 +148,7 @@ class Studio:
 
     def _build_view_panel(self, gui: viser.GuiApi) -> None:
         for label, attr in (("collisions", "show_collisions"),
+                            ("click selects collisions", "click_collisions"),
                             ("link frames", "show_link_frames"),
                             ("joint axes", "show_joint_axes")):
             self._toggle(label, attr)

@@ -59,7 +59,10 @@ class _Drawn:
 
 @dataclass
 class SceneView:
-    """Draws a document into ``scene``; clicking an element calls ``on_select`` with it."""
+    """Draws a document into ``scene``; clicking an element calls ``on_select`` with it.
+
+    With ``click_collisions`` off, a click goes through the collision boxes to the wing plates
+    and thrust markers inside them (the boxes stay visible)."""
 
     scene: viser.SceneApi
     meshes: MeshLibrary
@@ -67,6 +70,7 @@ class SceneView:
     show_collisions: bool = True
     show_link_frames: bool = True
     show_joint_axes: bool = True
+    click_collisions: bool = True
     visual_opacity: float = 1.0
     scale_m: float | None = None
     X_WL: dict[str, np.ndarray] = field(default_factory=dict)
@@ -224,9 +228,11 @@ class SceneView:
                 geometry = c.geometry
                 if geometry.kind == "mesh":
                     continue
-                nodes[f"/collision/{link.name}/{c.index}"] = self._primitive(
-                    geometry, X_WG, rgb, 0.35, sel, self.show_collisions
-                )
+                node = self._primitive(geometry, X_WG, rgb, 0.35,
+                                       sel if self.click_collisions else None,
+                                       self.show_collisions)
+                node.shape = (*node.shape, self.click_collisions)
+                nodes[f"/collision/{link.name}/{c.index}"] = node
 
     def _force_elements(
         self, doc: Document, selection: Selection | None, nodes: dict[str, _Node]
