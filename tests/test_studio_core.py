@@ -234,3 +234,18 @@ def test_coefficients_rebuild_after_a_chord_change_never_after_a_move(tmp_path: 
         assert panel.wait(120) and panel.generation == built + 1, "undo reuses the first table"
     finally:
         studio.stop()
+
+
+def test_a_profile_file_outside_the_model_folder_is_not_read(tmp_path: Path) -> None:
+    glider = _copy(ROOT / "sample_models" / "glider" / "glider.urdf", tmp_path)
+    (tmp_path / "outside.dat").write_text((DRAKE_PLANE.parent / "ht23.dat").read_text())
+    studio = Studio.open(glider, port=_free_port())
+    try:
+        wing = studio.session.doc.wings[0].name
+        studio.session.apply("profile", lambda doc: doc.update_force_element(
+            wing, profile="../outside.dat"))
+        assert studio.coefficients.wait(120)
+        curves = studio.coefficients.curves(wing)
+        assert curves is not None and curves.error and "outside the model folder" in curves.error
+    finally:
+        studio.stop()

@@ -74,7 +74,7 @@ class Studio:
         with gui.add_folder("Select and edit"):
             self._build_edit_panel(gui)
         self.inspector = Inspector(gui, session, self.notify, self.select)
-        self.coefficients = CoefficientPanel(gui, session.doc.base_dir)
+        self.coefficients = CoefficientPanel(gui)
         with gui.add_folder("Document"):
             self._build_document_panel(gui)
         with gui.add_folder("View"):

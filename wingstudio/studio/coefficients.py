@@ -7,7 +7,7 @@ input set, so undo shows the earlier curves at once.
 
 Example::
 
-    panel = CoefficientPanel(server.gui, base_dir=Path("models"))
+    panel = CoefficientPanel(server.gui)
     panel.update(doc)                 # schedules what changed
     panel.show("LeftWing_force")
 """
@@ -31,7 +31,7 @@ import numpy as np
 import viser
 
 from wingstudio.model import Document
-from wingstudio.model.views import Wing
+from wingstudio.model.views import Wing, classify_profile
 
 from .debounce import Debouncer
 
@@ -50,12 +50,22 @@ class WingInputs:
     nominal_speed_mps: float
     control_surface_chord_m: float | None
     base_dir: Path
+    refused: str | None = None
 
     @staticmethod
-    def of(wing: Wing, base_dir: Path) -> WingInputs:
+    def of(wing: Wing, doc: Document) -> WingInputs:
+        """The wing's inputs; a profile file outside the model's folder is ``refused`` (the
+        studio reads model files only there unless the document allows more)."""
+        refused = None
+        parsed = classify_profile(wing.profile)
+        if parsed is not None and parsed.kind in ("dat", "mat", "csv"):
+            try:
+                doc.resolve(wing.profile)
+            except ValueError as err:
+                refused = str(err)
         return WingInputs(wing.name, wing.profile, wing.chord_m, wing.span_m,
                           wing.stall_angle_deg, wing.nominal_speed_mps,
-                          wing.control_surface_chord_m, base_dir)
+                          wing.control_surface_chord_m, doc.base_dir, refused)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,6 +85,8 @@ class Curves:
 def build_curves(inputs: WingInputs, cache_dir: Path | None) -> Curves:
     """Build the table and draw its plots (runs in the worker process)."""
     start = time.perf_counter()
+    if inputs.refused:
+        return Curves(inputs, _blank_image(), True, (), "", {}, 0.0, inputs.refused)
     try:
         from wingstudio.aero import WingSpec, build_table
 
@@ -125,9 +137,8 @@ def _exit_now(signum: int, frame: object) -> None:
 class CoefficientPanel:
     """A folder with a wing chooser, the plot, its status and the last program files."""
 
-    def __init__(self, gui: viser.GuiApi, base_dir: Path, debounce_s: float = 0.6,
+    def __init__(self, gui: viser.GuiApi, debounce_s: float = 0.6,
                  cache_dir: Path | None = None) -> None:
-        self.base_dir = base_dir
         self.cache_dir = cache_dir
         self.generation = 0
         self._curves: dict[WingInputs, Curves] = {}
@@ -152,7 +163,7 @@ class CoefficientPanel:
     def update(self, doc: Document) -> None:
         """Note the current wings; schedule a rebuild for each wing whose inputs changed."""
         with self._lock:
-            wings = {w.name: WingInputs.of(w, self.base_dir) for w in doc.wings}
+            wings = {w.name: WingInputs.of(w, doc) for w in doc.wings}
             self._origins = {w.name: w.origin.xyz for w in doc.wings}
             changed = [name for name, inputs in wings.items() if self._current.get(name) != inputs]
             self._current = wings
@@ -170,6 +181,12 @@ class CoefficientPanel:
             if wing in self._current:
                 self._wing.value = wing
             self._display()
+
+    def curves(self, wing: str) -> Curves | None:
+        """The built curves of a wing's current inputs (None while building)."""
+        with self._lock:
+            inputs = self._current.get(wing)
+            return self._curves.get(inputs) if inputs is not None else None
 
     def wait(self, timeout_s: float = 60.0) -> bool:
         """Block until no build is pending or running (for tests and benchmarks)."""
