@@ -388,7 +388,8 @@ class Studio:
             self.view.draw(self.session.doc, self.selection)
 
     def _place_camera(self, scale: float) -> None:
-        centre = np.mean([X[:3, 3] for X in self.view.X_WL.values()], axis=0)
+        origins = [X[:3, 3] for X in self.view.X_WL.values()] or [np.zeros(3)]
+        centre = np.mean(origins, axis=0)
         self.server.initial_camera.look_at = tuple(centre)
         self.server.initial_camera.position = tuple(centre + scale * np.array([0.9, 1.1, 0.8]))
 

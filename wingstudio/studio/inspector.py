@@ -1,7 +1,8 @@
 """The inspector: every attribute of the selection as a field with its unit.
 
-A field edit is debounced (typing ``0.25`` commits once), then sent through the document's edit
-API; a refused value is reported to the user and the field goes back to the document's value.
+A field edit is debounced (typing ``0.25`` commits once, 0.7 s after the last keystroke), then
+sent through the document's edit API; a refused value is reported to the user and the field goes
+back to the document's value.
 Renaming an element re-selects it under its new name through ``select``.
 
 Example::
@@ -55,7 +56,7 @@ class Inspector:
     container."""
 
     def __init__(self, gui: viser.GuiApi, session: EditSession, notify: Notify,
-                 select: Callable[[Selection], None], debounce_s: float = 0.4) -> None:
+                 select: Callable[[Selection], None], debounce_s: float = 0.7) -> None:
         self.gui = gui
         self.session = session
         self.notify = notify
