@@ -31,6 +31,7 @@ from .changes import summarize
 from .coefficients import CoefficientPanel
 from .gizmo import SelectionGizmo
 from .inspector import Inspector
+from .flight_panel import FlightPanel
 from .live import LivePanel
 from .meshes import MeshLibrary, pick_point
 from .scene import SceneView
@@ -80,6 +81,7 @@ class Studio:
         with gui.add_folder("View"):
             self._build_view_panel(gui)
         self.live = LivePanel(server, session, self.view)
+        self.flight = FlightPanel(server, session, self.view, self.live)
 
         session.on_change(self._changed)
         server.scene.on_click()(self._scene_clicked)
@@ -109,6 +111,7 @@ class Studio:
         self.session.flush()
         self.coefficients.close()
         self.live.close()
+        self.flight.close()
         self.server.stop()
 
     # --- panels ---------------------------------------------------------------------------------

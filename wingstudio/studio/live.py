@@ -76,10 +76,12 @@ class FlightSetup:
     height_m: float = 20.0
     pitch_up_deg: float = 0.0
     planar: bool = False
+    gamma_deg: float = 0.0  # flight-path angle, climb positive: the velocity's direction
 
     def state(self, sim: Simulation, joint_positions: dict[str, float]) -> State:
         """The simulation's state for this setup, the joints at ``joint_positions`` (rad)."""
-        return sim.initial_state(speed_mps=self.speed_mps,
+        g = math.radians(self.gamma_deg)
+        return sim.initial_state(v_WB_W_mps=(self.speed_mps * math.cos(g), 0.0, self.speed_mps * math.sin(g)),
                                  rpy_rad=(0.0, -math.radians(self.pitch_up_deg), 0.0),
                                  p_WB_m=(0.0, 0.0, GROUND_Z_M + self.height_m),
                                  joint_positions=joint_positions)
@@ -378,6 +380,7 @@ class LivePanel:
         self._dirty = False
         self._wake = threading.Condition()
         self._sliders: dict[str, tuple[Slider, viser.GuiSliderHandle]] = {}
+        self._joint_start: dict[str, float] = {}
         self._build_gui(session.doc.simulation_view())
         session.on_change(self._document_changed)
         self._thread = threading.Thread(target=self._loop, name="live-simulation", daemon=True)
@@ -393,7 +396,24 @@ class LivePanel:
     def setup(self) -> FlightSetup:
         """The initial condition the panel's fields describe (used at the next reset)."""
         return FlightSetup(float(self._speed.value), float(self._height.value),
-                           float(self._pitch.value), self._mode.value == "planar (x-z)")
+                           float(self._pitch.value), self._mode.value == "planar (x-z)",
+                           float(self._gamma.value))
+
+    def fly_from(self, setup: FlightSetup, inputs: dict[str, float],
+                 joint_positions: dict[str, float] | None = None) -> concurrent.futures.Future:
+        """Fill the panel with an initial condition and inputs (a trim point, say), reset and
+        play. ``joint_positions`` (rad) start the joints where given, else at their commands."""
+        self._speed.value = setup.speed_mps
+        self._height.value = setup.height_m
+        self._pitch.value = round(setup.pitch_up_deg, 3)
+        self._gamma.value = round(setup.gamma_deg, 3)
+        self._mode.value = "planar (x-z)" if setup.planar else "3-D"
+        for name, value in inputs.items():
+            if name in self._sliders:
+                self.set_input(name, value)
+        self._joint_start = dict(joint_positions or {})
+        self.reset()
+        return self.play()
 
     def play(self) -> concurrent.futures.Future:
         """Fly (building the world first if there is none)."""
@@ -436,6 +456,8 @@ class LivePanel:
             self._speed = gui.add_number("initial speed (m/s)", float(nominal), min=0.0, step=0.1)
             self._height = gui.add_number("initial height (m)", 20.0, min=0.0, step=0.5)
             self._pitch = gui.add_number("initial pitch (deg, nose up +)", 0.0, min=-90.0,
+                                         max=90.0, step=0.5)
+            self._gamma = gui.add_number("initial flight path (deg, climb +)", 0.0, min=-90.0,
                                          max=90.0, step=0.5)
             self._mode = gui.add_dropdown("mode", ("3-D", "planar (x-z)"), initial_value="3-D")
             self._play_button = gui.add_button("Play", color="green")
@@ -608,6 +630,8 @@ class LivePanel:
         inputs = self._take_inputs(force=True)
         joints = {c.target: inputs[c.name] for c in model.inputs
                   if c.kind == "joint" and c.name in inputs}
+        joints.update({k: v for k, v in self._joint_start.items() if k in joints})
+        self._joint_start = {}
         sim.reset(setup.state(sim, joints))
         sim.set_input(inputs)
         return sim

@@ -1,0 +1,209 @@
+"""The "Will it fly?" panel: centre of mass, neutral point and static margin drawn on the
+aircraft, the trim state and the longitudinal modes, and "Fly from trim".
+
+The analysis (``wingstudio.flight``) runs in a worker thread on a snapshot of the document, so
+the page stays responsive; the panel only draws what it returns.
+
+Example::
+
+    panel = FlightPanel(server, session, view, live)
+    panel.analyse().result()          # a Future: waits for the analysis
+    print(panel.result.trim.speed_mps, panel.result.stability.static_margin_percent)
+    panel.fly_from_trim()             # the live panel flies from the trim point
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import viser
+
+from wingstudio.dynamics import Simulation, SimulationError
+from wingstudio.flight import (
+    Mode,
+    StaticStability,
+    TrimError,
+    TrimPoint,
+    linearise,
+    mass_properties,
+    modes,
+    static_stability,
+    trim,
+)
+from wingstudio.model import ModelError
+
+from .live import FlightSetup, LivePanel
+from .scene import SceneView
+from .session import Change, EditSession
+
+CG_RGB = (20, 20, 20)
+NP_RGB = (30, 120, 255)
+NP_DESIGN_RGB = (140, 190, 255)
+
+
+@dataclass
+class Analysis:
+    """What the panel shows: static stability (as simulated and with the downwash estimate),
+    the trim point and the modes about it (``trim`` None with ``trim_error`` when there is none)."""
+
+    stability: StaticStability
+    design: StaticStability
+    mass_kg: float
+    trim: TrimPoint | None
+    trim_error: str
+    modes: list[Mode]
+    step_check: float
+    root: str
+    cg_z_m: float
+
+
+def analyse(session: EditSession, gamma_deg: float | None, speed_mps: float | None) -> Analysis:
+    """Mass properties, both neutral points, trim and modes of the session's document."""
+    with session.lock:
+        model = session.doc.simulation_view()
+    sim = Simulation(model, planar=True)
+    stability = static_stability(model, dict(sim.tables), downwash=False)
+    design = static_stability(model, dict(sim.tables), downwash=True)
+    props = mass_properties(model)
+    gamma = math.radians(gamma_deg) if gamma_deg is not None else None
+    try:
+        point = trim(sim, speed_mps=speed_mps, gamma_rad=gamma)
+    except TrimError as exc:
+        return Analysis(
+            stability,
+            design,
+            props.mass_kg,
+            None,
+            str(exc),
+            [],
+            math.nan,
+            model.root,
+            float(props.p_RoCm_R[2]),
+        )
+    lin = linearise(sim, point)
+    return Analysis(
+        stability,
+        design,
+        props.mass_kg,
+        point,
+        "",
+        modes(sim, lin, point.speed_mps),
+        lin.step_check,
+        model.root,
+        float(props.p_RoCm_R[2]),
+    )
+
+
+class FlightPanel:
+    """The GUI folder, the scene markers and the worker that runs the analysis."""
+
+    def __init__(
+        self, server: viser.ViserServer, session: EditSession, view: SceneView, live: LivePanel
+    ) -> None:
+        self.server = server
+        self.session = session
+        self.view = view
+        self.live = live
+        self.result: Analysis | None = None
+        self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="flight")
+        gui = server.gui
+        with gui.add_folder("Will it fly?", expand_by_default=False):
+            self._gamma = gui.add_text("flight path (deg, blank: free)", "")
+            self._speed = gui.add_text("speed (m/s, blank: nominal)", "")
+            self._analyse = gui.add_button("Analyse (trim and modes)")
+            self._fly = gui.add_button("Fly from trim", disabled=True)
+            self._text = gui.add_markdown(
+                "Mass, centre of mass (black), neutral point (blue) and static margin; the trim "
+                "state and the short-period and phugoid modes. Press **Analyse**."
+            )
+        self._analyse.on_click(lambda _: self.analyse())
+        self._fly.on_click(lambda _: self.fly_from_trim())
+        session.on_change(self._changed)
+
+    def analyse(self) -> concurrent.futures.Future:
+        """Run the analysis in the worker; the panel and markers update when it ends."""
+        self._text.content = "**Analysing…** (coefficient tables, trim, linearisation)"
+        self._analyse.disabled = True
+        gamma, speed = _optional(self._gamma.value), _optional(self._speed.value)
+        future = self._pool.submit(analyse, self.session, gamma, speed)
+        future.add_done_callback(self._done)
+        return future
+
+    def fly_from_trim(self) -> concurrent.futures.Future | None:
+        """Start the live simulation at the trim point, with the trimmed inputs."""
+        if self.result is None or self.result.trim is None:
+            return None
+        t = self.result.trim
+        setup = FlightSetup(
+            t.speed_mps,
+            self.live.setup.height_m,
+            math.degrees(t.pitch_rad),
+            self.live.setup.planar,
+            math.degrees(t.gamma_rad),
+        )
+        return self.live.fly_from(setup, t.inputs, t.joint_positions)
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
+    def _done(self, future: concurrent.futures.Future) -> None:
+        self._analyse.disabled = False
+        try:
+            self.result = future.result()
+        except (ModelError, SimulationError, ValueError) as exc:
+            self.result = None
+            self._fly.disabled = True
+            self._text.content = f"**Cannot analyse this model:** {exc}"
+            return
+        self._fly.disabled = self.result.trim is None
+        self._text.content = report(self.result)
+        self._draw_markers(self.result)
+
+    def _changed(self, change: Change) -> None:
+        if self.result is not None:
+            self._text.content = "*The model changed: press Analyse again.*\n\n" + report(self.result)
+
+    def _draw_markers(self, result: Analysis) -> None:
+        """CG and neutral points on the root's x axis at the CG's height, in the editor's pose."""
+        X_WR = self.view.X_WL.get(result.root, np.eye(4))
+        radius = max(result.stability.c_ref_m * 0.06, 0.004)
+        scene = self.server.scene
+        for name, x, rgb, label in (
+            ("cg", result.stability.x_cg_m, CG_RGB, "CG"),
+            ("np", result.stability.x_np_m, NP_RGB, "NP"),
+            ("np_design", result.design.x_np_m, NP_DESIGN_RGB, "NP (downwash)"),
+        ):
+            p_W = X_WR[:3, :3] @ np.array([x, 0.0, result.cg_z_m]) + X_WR[:3, 3]
+            scene.add_icosphere(f"/flight/{name}", radius=radius, color=rgb, position=tuple(p_W))
+            scene.add_label(f"/flight/{name}/label", label, position=(0.0, 0.0, 2.5 * radius))
+
+
+def _optional(text: str) -> float | None:
+    text = text.strip()
+    return float(text) if text else None
+
+
+def report(result: Analysis) -> str:
+    """The panel's markdown: margin, trim, modes."""
+    s, d = result.stability, result.design
+    verdict = "statically **stable**" if s.static_margin > 0 else "statically **UNSTABLE**"
+    lines = [
+        f"**Mass** {result.mass_kg * 1000:.1f} g; **CG** x = {s.x_cg_m * 1000:+.1f} mm",
+        f"**Neutral point** x = {s.x_np_m * 1000:+.1f} mm as simulated (no downwash), "
+        f"{d.x_np_m * 1000:+.1f} mm with the downwash estimate",
+        f"**Static margin** {s.static_margin_percent:.1f} % of c_ref {s.c_ref_m * 1000:.0f} mm "
+        f"({d.static_margin_percent:.1f} % with downwash): {verdict}",
+        "",
+    ]
+    if result.trim is None:
+        lines.append(f"**No trim:** {result.trim_error}")
+        return "\n\n".join(lines)
+    t = result.trim
+    lines.append("**Trim** (x forward, z up; pitch and α nose up +)")
+    lines.append("\n".join(f"    {line}" for line in t.lines()))
+    lines.append(f"**Modes** (step check {result.step_check:.0e})")
+    lines.append("\n".join(f"    {m.line()}" for m in result.modes if m.name != "servo"))
+    return "\n\n".join(lines)
