@@ -24,3 +24,33 @@ def drake_copy(tmp_path: Path) -> Path:
 
     shutil.copytree(DRAKE / "Wingeron", tmp_path / "Wingeron")
     return tmp_path / "Wingeron" / "Plane.URDF"
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that was free a moment ago."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def studio_copy(tmp_path: Path):
+    """``open(model) -> Studio``: a studio (in this process, no browser) on a copy of a model's
+    folder, stopped after the test."""
+    import shutil
+
+    from wingstudio.studio.app import Studio
+
+    opened = []
+
+    def open_(model: Path) -> Studio:
+        folder = tmp_path / f"{model.parent.name}-{len(opened)}"
+        shutil.copytree(model.parent, folder)
+        opened.append(Studio.open(folder / model.name, port=free_port()))
+        return opened[-1]
+
+    yield open_
+    for studio in opened:
+        studio.stop()

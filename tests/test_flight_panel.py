@@ -1,0 +1,60 @@
+"""The "Will it fly?" panel in a real studio: its figures are the flight layer's, its markers sit
+at the CG and neutral point, and "Fly from trim" flies a steady glide in the live simulation."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+from conftest import SAMPLE_GLIDER
+
+from wingstudio.dynamics import Simulation
+from wingstudio.flight import static_stability, trim
+from wingstudio.model import Document
+from wingstudio.studio.flight_panel import FlightPanel
+
+
+def test_analysis_markers_and_fly_from_trim(studio_copy) -> None:
+    studio = studio_copy(SAMPLE_GLIDER)
+    panel: FlightPanel = studio.flight
+    result = panel.analyse().result(timeout=120)
+    doc = Document.load(SAMPLE_GLIDER)
+    expected = trim(Simulation(doc, planar=True))
+    assert result.trim is not None
+    assert result.trim.speed_mps == pytest.approx(expected.speed_mps, rel=1e-9)
+    assert result.trim.gamma_rad == pytest.approx(expected.gamma_rad, abs=1e-9)
+    assert result.stability.x_np_m == pytest.approx(static_stability(doc, downwash=False).x_np_m, abs=1e-9)
+    assert {m.name for m in result.modes} >= {"phugoid", "short period"}
+    time.sleep(0.2)  # the done-callback draws
+    assert "Static margin" in panel._text.content and "phugoid" in panel._text.content
+    cg = studio.server.scene.get_handle_by_name("/flight/cg")
+    np_marker = studio.server.scene.get_handle_by_name("/flight/np")
+    X_WR = studio.view.X_WL[doc.simulation_view().root]
+    np.testing.assert_allclose(cg.position[0] - X_WR[0, 3], result.stability.x_cg_m, atol=1e-6)
+    np.testing.assert_allclose(np_marker.position[0] - X_WR[0, 3], result.stability.x_np_m, atol=1e-6)
+    assert not panel._fly.disabled
+
+    live = studio.live
+    live._pause_at.value = 2.0
+    live._factor.value = 4.0
+    panel.fly_from_trim().result(timeout=120)
+    deadline = time.monotonic() + 60
+    while live.state != "paused":
+        assert time.monotonic() < deadline, live.state
+        time.sleep(0.05)
+    speed = np.linalg.norm(live.sim.velocities()[live.sim.body_names[0]][1])
+    pitch_up = -live.sim.root_rpy_rad()[1]
+    assert speed == pytest.approx(expected.speed_mps, rel=0.02)
+    assert pitch_up == pytest.approx(expected.pitch_rad, abs=math.radians(1.0))
+
+
+def test_an_untrimmable_request_is_reported_not_raised(studio_copy) -> None:
+    studio = studio_copy(SAMPLE_GLIDER)
+    panel: FlightPanel = studio.flight
+    panel._gamma.value = "0"  # level flight, and the glider has no thrust
+    result = panel.analyse().result(timeout=120)
+    time.sleep(0.2)
+    assert result.trim is None and "needs thrust" in result.trim_error
+    assert "No trim" in panel._text.content and panel._fly.disabled
