@@ -225,7 +225,7 @@ def test_place_a_box_on_the_mesh_by_clicking_it(browser, model_copy, start_serve
     before = server_doc(model).link(fuselage.name).collisions[1].origin
     page.get_by_role("button", name="Place on mesh").click()
     page.get_by_role("button", name="Cancel placing").wait_for(timeout=30_000)
-    page.get_by_label("collisions").uncheck()
+    page.get_by_label("collisions", exact=True).uncheck()
     page.mouse.click(*camera.project(target_W))
     placed = wait_until(
         lambda: server_doc(model).link(fuselage.name).collisions[1].origin
@@ -237,7 +237,7 @@ def test_place_a_box_on_the_mesh_by_clicking_it(browser, model_copy, start_serve
     assert placed.xyz[1] == pytest.approx(0.0, abs=0.01)
     top_z = placed.xyz[2] + size[2] / 2
     assert 0.01 < top_z < 0.2, "the box's top face is on the fuselage's upper surface"
-    page.get_by_label("collisions").check()
+    page.get_by_label("collisions", exact=True).check()
     time.sleep(1.0)
     shot(page, "placed-on-mesh")
     page.close()
