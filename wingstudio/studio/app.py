@@ -29,9 +29,9 @@ from . import commands
 from .autosave import Autosave
 from .changes import summarize
 from .coefficients import CoefficientPanel
+from .flight_panel import FlightPanel
 from .gizmo import SelectionGizmo
 from .inspector import Inspector
-from .flight_panel import FlightPanel
 from .live import LivePanel
 from .meshes import MeshLibrary, pick_point
 from .scene import SceneView
