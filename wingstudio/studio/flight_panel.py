@@ -167,18 +167,31 @@ class FlightPanel:
             self._text.content = "*The model changed: press Analyse again.*\n\n" + report(self.result)
 
     def _draw_markers(self, result: Analysis) -> None:
-        """CG and neutral points on the root's x axis at the CG's height, in the editor's pose."""
+        """CG and neutral points on the root's x axis at the CG's height, in the editor's pose:
+        a sphere each, and a vertical mast through it (so it shows through the fuselage) with
+        its label at the top, the labels at staggered heights."""
         X_WR = self.view.X_WL.get(result.root, np.eye(4))
-        radius = max(result.stability.c_ref_m * 0.06, 0.004)
+        model_m = self.view.scale_m or 1.0
+        radius = 0.012 * model_m
+        mast = 0.12 * model_m
         scene = self.server.scene
-        for name, x, rgb, label in (
-            ("cg", result.stability.x_cg_m, CG_RGB, "CG"),
-            ("np", result.stability.x_np_m, NP_RGB, "NP"),
-            ("np_design", result.design.x_np_m, NP_DESIGN_RGB, "NP (downwash)"),
+        for k, (name, x, rgb, label) in enumerate(
+            (
+                ("cg", result.stability.x_cg_m, CG_RGB, "CG"),
+                ("np", result.stability.x_np_m, NP_RGB, "NP"),
+                ("np_design", result.design.x_np_m, NP_DESIGN_RGB, "NP (downwash)"),
+            )
         ):
             p_W = X_WR[:3, :3] @ np.array([x, 0.0, result.cg_z_m]) + X_WR[:3, 3]
+            top = mast * (1.0 + 0.35 * k)
             scene.add_icosphere(f"/flight/{name}", radius=radius, color=rgb, position=tuple(p_W))
-            scene.add_label(f"/flight/{name}/label", label, position=(0.0, 0.0, 2.5 * radius))
+            scene.add_line_segments(
+                f"/flight/{name}/mast",
+                np.array([[[0.0, 0.0, -0.5 * mast], [0.0, 0.0, top]]]),
+                rgb,
+                thickness=0.25 * radius,
+            )
+            scene.add_label(f"/flight/{name}/label", label, position=(0.0, 0.0, top))
 
 
 def _optional(text: str) -> float | None:
