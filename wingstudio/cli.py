@@ -202,17 +202,26 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
 
 def _trim_point(args: argparse.Namespace):
+    """(document, planar simulation, trim point), or None after printing why there is no trim."""
     from .dynamics import Simulation
-    from .flight import trim
+    from .flight import TrimError, trim
 
     doc = _load(args.model, args.allow_outside)
     fixed = {}
     for item in args.input or []:
         name, _, value = item.partition("=")
-        fixed[name] = float(value)
+        try:
+            fixed[name] = float(value)
+        except ValueError:
+            print(f"error: --input {item!r}: give NAME=VALUE with a number", file=sys.stderr)
+            return None
     sim = Simulation(doc, planar=True)
     gamma = math.radians(args.gamma_deg) if args.gamma_deg is not None else None
-    return doc, sim, trim(sim, speed_mps=args.speed, gamma_rad=gamma, inputs=fixed)
+    try:
+        return doc, sim, trim(sim, speed_mps=args.speed, gamma_rad=gamma, inputs=fixed)
+    except TrimError as exc:
+        print(f"error: {args.model}: {exc}", file=sys.stderr)
+        return None
 
 
 def _stability_lines(doc: Document) -> list[str]:
@@ -233,25 +242,21 @@ def _stability_lines(doc: Document) -> list[str]:
 
 
 def cmd_trim(args: argparse.Namespace) -> int:
-    from .flight import TrimError
-
-    try:
-        doc, _, point = _trim_point(args)
-    except TrimError as exc:
-        print(f"error: {args.model}: {exc}", file=sys.stderr)
+    found = _trim_point(args)
+    if found is None:
         return 1
+    doc, _, point = found
     print("\n".join(_stability_lines(doc) + ["", "trim (planar, x forward, z up):"] + point.lines()))
     return 0
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
-    from .flight import TrimError, linearise, modes
+    from .flight import linearise, modes
 
-    try:
-        doc, sim, point = _trim_point(args)
-    except TrimError as exc:
-        print(f"error: {args.model}: {exc}", file=sys.stderr)
+    found = _trim_point(args)
+    if found is None:
         return 1
+    _, sim, point = found
     lin = linearise(sim, point)
     print(
         f"about the trim at {point.speed_mps:.3f} m/s, γ {math.degrees(point.gamma_rad):+.2f} deg "
