@@ -66,3 +66,28 @@ def test_wingspec_from_the_model_layer():
             left.nominal_speed_mps) == ("ht23.dat", 0.228, 0.28, 10.0, 10.0)
     assert (left.base_dir / left.profile).is_file()
     assert left.reynolds == pytest.approx(10 * 0.228 / 1.44e-5)
+
+
+def test_a_profile_outside_the_model_folder_is_refused(tmp_path, capsys):
+    """A model must not make WingStudio read other files: the profile path is resolved as the
+    model layer resolves references, and refused outside the model's folder unless allowed."""
+    import shutil
+
+    from wingstudio.aero import AeroInputError, WingSpec
+    from wingstudio.model import Document
+
+    outside = tmp_path / "elsewhere"
+    outside.mkdir()
+    shutil.copy(PLANE.parent / "ht23.dat", outside / "ht23.dat")
+    folder = tmp_path / "model"
+    shutil.copytree(PLANE.parent, folder)
+    text = (folder / "Plane.URDF").read_text().replace('profile="ht23.dat"', 'profile="../elsewhere/ht23.dat"')
+    (folder / "Plane.URDF").write_text(text)
+    doc = Document.load(folder / "Plane.URDF")
+    wing = doc.force_element("LeftWing_force")
+    with pytest.raises(AeroInputError, match="outside the model folder"):
+        WingSpec.from_wing(wing, doc.base_dir)
+    spec = WingSpec.from_wing(wing, doc.base_dir, allow_outside=True)
+    assert spec.profile == "../elsewhere/ht23.dat"  # as written: it resolves relative to the URDF
+    assert coeffs_main(str(folder / "Plane.URDF"), "LeftWing_force", None, None) == 1
+    assert "outside the model folder" in capsys.readouterr().err

@@ -185,7 +185,7 @@ def cmd_transplant(args: argparse.Namespace) -> int:
 def cmd_coeffs(args: argparse.Namespace) -> int:
     from .aero.cli import coeffs_main
 
-    return coeffs_main(args.model, args.wing, args.csv, args.plot)
+    return coeffs_main(args.model, args.wing, args.csv, args.plot, args.allow_outside)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:

@@ -128,10 +128,27 @@ class WingSpec:
         return self.nominal_speed_mps / SPEED_OF_SOUND_MPS
 
     @classmethod
-    def from_wing(cls, wing: Any, base_dir: str | Path) -> WingSpec:
-        """From a ``wingstudio.model.Wing`` view (fields profile, chord_m, span_m, ...)."""
+    def from_wing(cls, wing: Any, base_dir: str | Path, allow_outside: bool = False) -> WingSpec:
+        """From a ``wingstudio.model.Wing`` view (fields profile, chord_m, span_m, ...).
+
+        A profile file is resolved as the model layer resolves references (relative to the URDF,
+        ``package://``, ``file://``) and refused with an :class:`AeroInputError` when it lies
+        outside the model's folder, unless ``allow_outside``: a model file must not make WingStudio
+        read other files.
+        """
+        from wingstudio.model import PathRefused, classify_profile, resolve_reference
+
+        profile = wing.profile
+        parsed = classify_profile(profile)
+        if parsed is not None and parsed.kind in ("dat", "mat", "csv"):
+            try:
+                path = resolve_reference(parsed.value, Path(base_dir), allow_outside)
+            except (PathRefused, ValueError) as exc:
+                raise AeroInputError(f"wing '{wing.name}': profile {wing.profile!r}: {exc}") from exc
+            if path != (Path(base_dir) / parsed.value).resolve():  # package:// or file://
+                profile = str(path)
         return cls(
-            profile=wing.profile,
+            profile=profile,
             chord_m=wing.chord_m,
             span_m=wing.span_m,
             stall_angle_deg=wing.stall_angle_deg,

@@ -105,7 +105,8 @@ def plot_tables(
     return Path(path)
 
 
-def coeffs_main(model: str, wing: str | None, csv: str | None, plot: str | None) -> int:
+def coeffs_main(model: str, wing: str | None, csv: str | None, plot: str | None,
+                allow_outside: bool = False) -> int:
     """Build, print, and optionally export/plot the tables of ``model``'s wings.
 
     Returns 0 on success, 1 when some wing could not be built (the others are still reported),
@@ -114,7 +115,7 @@ def coeffs_main(model: str, wing: str | None, csv: str | None, plot: str | None)
     from wingstudio.model import Document
 
     try:
-        doc = Document.load(model)
+        doc = Document.load(model, allow_outside=allow_outside)
     except Exception as exc:  # the model layer's errors name the file and element
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -128,7 +129,7 @@ def coeffs_main(model: str, wing: str | None, csv: str | None, plot: str | None)
     specs: dict[str, WingSpec] = {}
     for view in wings:
         try:
-            specs[view.name] = WingSpec.from_wing(view, doc.base_dir)
+            specs[view.name] = WingSpec.from_wing(view, doc.base_dir, doc.allow_outside)
         except AeroInputError as exc:
             print(f"error: {model}: {exc}", file=sys.stderr)
             status = 1

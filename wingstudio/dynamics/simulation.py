@@ -151,7 +151,7 @@ class _Surface:
 
 
 def _default_table(sim_wing: SimWing, base_dir: Path, control_surface: bool,
-                   options: Mapping[str, Any]) -> object:
+                   options: Mapping[str, Any], allow_outside: bool = False) -> object:
     from wingstudio.aero import AeroInputError, WingSpec, build_table
 
     wing = sim_wing.element
@@ -160,7 +160,10 @@ def _default_table(sim_wing: SimWing, base_dir: Path, control_surface: bool,
                         wing.stall_angle_deg, wing.nominal_speed_mps, base_dir=base_dir,
                         name=f"{wing.name}_control_surface")
     else:
-        spec = WingSpec.from_wing(wing, base_dir)
+        try:
+            spec = WingSpec.from_wing(wing, base_dir, allow_outside)
+        except AeroInputError as exc:
+            raise SimulationError(f"wing '{wing.name}': no coefficient table: {exc}") from exc
     try:
         return build_table(spec, **options)
     except AeroInputError as exc:
@@ -296,8 +299,8 @@ class Simulation:
         for w in self.model.wings:
             name = w.element.name
             b = self._body_index(w.body, name)
-            table = self._table(tables, name, lambda w=w: _default_table(w, base_dir, False,
-                                                                   self._table_options))
+            table = self._table(tables, name, lambda w=w: _default_table(
+                w, base_dir, False, self._table_options, self.model.allow_outside))
             self._wing_surfaces.append(_Surface(name, b, np.asarray(w.X_BW, float), table))
             if w.element.kind == "wing_with_control_surface":
                 cs = w.element.control_surface_chord_m
@@ -306,8 +309,9 @@ class Simulation:
                                           "positive control_surface_chord")
                 key = f"{name}:control_surface"
                 panel_table = self._table(tables, key,
-                                          lambda w=w: _default_table(w, base_dir, True,
-                                                                     self._table_options))
+                                          lambda w=w: _default_table(
+                                              w, base_dir, True, self._table_options,
+                                              self.model.allow_outside))
                 panel = _Surface(name, b, np.asarray(w.X_BW, float), panel_table)
                 i = channel.get(name)
                 if i is None:

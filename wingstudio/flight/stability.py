@@ -74,10 +74,11 @@ def default_tables(doc_or_model: Document | SimModel, **options) -> dict[str, Co
     from wingstudio.aero import WingSpec, build_table
 
     model = doc_or_model.simulation_view() if isinstance(doc_or_model, Document) else doc_or_model
-    return {
-        w.element.name: build_table(WingSpec.from_wing(w.element, model.base_dir), **options).dimensional
+    specs = {
+        w.element.name: WingSpec.from_wing(w.element, model.base_dir, model.allow_outside)
         for w in model.wings
     }
+    return {name: build_table(spec, **options).dimensional for name, spec in specs.items()}
 
 
 def static_stability(

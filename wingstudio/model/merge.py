@@ -117,7 +117,8 @@ def simulation_view(doc: Document) -> SimModel:
                 )
             )
     ordered = [bodies[n] for n in order if n in bodies]
-    return SimModel(doc.name, root, ordered, joints, wings, thrusters, inputs, doc.base_dir, doc.problems)
+    return SimModel(doc.name, root, ordered, joints, wings, thrusters, inputs, doc.base_dir, doc.problems,
+                    doc.allow_outside)
 
 
 def _add_mass(body: SimBody, m: float, p: np.ndarray, I_p: np.ndarray) -> None:

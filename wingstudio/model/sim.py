@@ -94,6 +94,7 @@ class SimModel:
     inputs: list[InputChannel]
     base_dir: Path
     problems: list[Problem] = field(default_factory=list)
+    allow_outside: bool = False  # the document's permission to read files outside base_dir
 
     def body(self, name: str) -> SimBody:
         for b in self.bodies:
