@@ -7,8 +7,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-import shutil
-import socket
 import time
 from pathlib import Path
 
@@ -25,29 +23,14 @@ GLIDER = ROOT / "sample_models" / "glider" / "glider.urdf"
 PLANE = ROOT / "sample_models" / "plane" / "plane.urdf"
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _studio(model: Path, tmp_path: Path) -> Studio:
-    shutil.copytree(model.parent, tmp_path / model.parent.name)
-    return Studio.open(tmp_path / model.parent.name / model.name, port=_free_port())
+@pytest.fixture
+def glider(studio_copy) -> Studio:
+    return studio_copy(GLIDER)
 
 
 @pytest.fixture
-def glider(tmp_path: Path):
-    studio = _studio(GLIDER, tmp_path)
-    yield studio
-    studio.stop()
-
-
-@pytest.fixture
-def plane(tmp_path: Path):
-    studio = _studio(PLANE, tmp_path)
-    yield studio
-    studio.stop()
+def plane(studio_copy) -> Studio:
+    return studio_copy(PLANE)
 
 
 def _wait_state(studio: Studio, state: str, timeout_s: float = 30.0) -> None:

@@ -6,12 +6,12 @@ Runs against the real model layer on copies of the sample plane and of Drake's P
 from __future__ import annotations
 
 import shutil
-import socket
 from pathlib import Path
 
 import numpy as np
 import pytest
 import viser
+from conftest import free_port
 
 from wingstudio.model import Document, ModelError, Origin
 from wingstudio.studio import commands
@@ -39,15 +39,9 @@ def plane(tmp_path: Path) -> Path:
     return _copy(SAMPLE_PLANE, tmp_path)
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture
 def server():
-    server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     yield server
     server.stop()
 
@@ -195,7 +189,7 @@ def test_drake_plane_missing_mesh_is_reported_and_the_rest_drawn(server: viser.V
 
 
 def test_gizmo_move_updates_document_scene_and_inspector(plane: Path) -> None:
-    studio = Studio.open(plane, port=_free_port())
+    studio = Studio.open(plane, port=free_port())
     try:
         wing = studio.session.doc.wings[0]
         studio.select(Selection.force_element(wing.name))
@@ -217,7 +211,7 @@ def test_gizmo_move_updates_document_scene_and_inspector(plane: Path) -> None:
 
 def test_coefficients_rebuild_after_a_chord_change_never_after_a_move(tmp_path: Path) -> None:
     glider = _copy(ROOT / "sample_models" / "glider" / "glider.urdf", tmp_path)
-    studio = Studio.open(glider, port=_free_port())
+    studio = Studio.open(glider, port=free_port())
     try:
         panel = studio.coefficients
         assert panel.wait(120)
@@ -239,7 +233,7 @@ def test_coefficients_rebuild_after_a_chord_change_never_after_a_move(tmp_path: 
 def test_a_profile_file_outside_the_model_folder_is_not_read(tmp_path: Path) -> None:
     glider = _copy(ROOT / "sample_models" / "glider" / "glider.urdf", tmp_path)
     (tmp_path / "outside.dat").write_text((DRAKE_PLANE.parent / "ht23.dat").read_text())
-    studio = Studio.open(glider, port=_free_port())
+    studio = Studio.open(glider, port=free_port())
     try:
         wing = studio.session.doc.wings[0].name
         studio.session.apply("profile", lambda doc: doc.update_force_element(

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from .conftest import ROOT
-from .test_studio_browser import open_studio, row_inputs, server_doc, wait_until
+from .pages import open_studio, row_inputs, server_doc, wait_until
 from .viser_wire import WireLog
 
 pytestmark = pytest.mark.browser

@@ -9,92 +9,30 @@ from __future__ import annotations
 
 import re
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
-import viser
-from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 from wingstudio.model import Document, Geometry
-from wingstudio.studio.meshes import MeshLibrary
-from wingstudio.studio.scene import SceneView
 
-from .conftest import ROOT, Camera, free_port
+from .conftest import ROOT, Camera
+from .pages import (
+    click_until,
+    coefficient_status,
+    open_studio,
+    row_inputs,
+    scene_geometry,
+    server_doc,
+    table_number,
+    wait_until,
+)
 
 pytestmark = pytest.mark.browser
 
 SAMPLE_PLANE = ROOT / "sample_models" / "plane" / "plane.urdf"
 DRAKE_PLANE = ROOT / "tests" / "data" / "drake" / "Wingeron" / "Plane.URDF"
 WING = "left_wing_force"
-
-
-def wait_until(condition: Callable[[], object], timeout_s: float = 30.0, what: str = "") -> object:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"timed out waiting for {what or condition}")
-
-
-def server_doc(model: Path) -> Document:
-    """The server's document as its autosave holds it (written after every change; before the
-    first change there is none)."""
-    autosave = model.with_name(f"{model.stem}.autosave{model.suffix}")
-    wait_until(autosave.exists, 30, f"{autosave.name} to be written")
-    return Document.from_string(autosave.read_text(), base_dir=model.parent, path=model)
-
-
-def scene_geometry(model: Path) -> tuple[dict[str, np.ndarray], float]:
-    """Link poses and the model scale exactly as the studio computes them."""
-    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
-    try:
-        view = SceneView(server.scene, MeshLibrary(), lambda sel, client: None)
-        view.draw(Document.load(model), None)
-        return view.X_WL, view.scale_m or 1.0
-    finally:
-        server.stop()
-
-
-def open_studio(browser, url: str):
-    page = browser.new_page()
-    page.set_default_timeout(60_000)  # a shared, loaded machine renders WebGL in software
-    page.goto(url)
-    page.get_by_text("Convention").wait_for(timeout=60_000)
-    time.sleep(2.0)  # first frames with software WebGL
-    return page
-
-
-def click_until(page, point: tuple[float, float], text: str, tries: int = 5) -> None:
-    """Click a point of the 3-D view until ``text`` shows (on a loaded machine the first click
-    can land before the last change reached the page's scene)."""
-    for _ in range(tries):
-        time.sleep(1.0)
-        page.mouse.click(*point)
-        try:
-            page.get_by_text(text).wait_for(timeout=5_000)
-            return
-        except PlaywrightTimeout:
-            continue
-    raise AssertionError(f"clicking {point} never showed {text!r}")
-
-
-def row_inputs(page, label: str):
-    """The inputs on the row of ``label`` (text and vector fields have no label link)."""
-    row = page.locator("div").filter(has=page.get_by_text(label, exact=True))
-    return row.filter(has=page.locator("input")).last.locator("input")
-
-
-def coefficient_status(page) -> str:
-    return page.locator("p", has_text=re.compile(r"regenerating|built in")).first.inner_text()
-
-
-def table_number(page) -> int:
-    match = re.search(r"table (\d+)", coefficient_status(page))
-    return int(match.group(1)) if match else -1
 
 
 def test_user_path_select_move_regenerate_box_undo_export(
