@@ -106,21 +106,28 @@ def test_xfoil_killed_every_time_falls_back_with_a_warning(tmp_path):
     assert table.CL(np.radians(90.0)) == pytest.approx(0.0, abs=1e-6)  # still a full table
 
 
+# A real hang: XFOIL is stopped (SIGSTOP) as it starts, before any point converged, so it never answers,
+# however fast the machine (a short timeout alone can be outrun by a quick XFOIL).
+HANG = "kill -STOP $pid"
+
+
 def test_xfoil_hang_past_timeout_is_killed_and_falls_back(tmp_path):
+    executable = _wrapper(tmp_path, HANG)
     start = time.perf_counter()
-    with pytest.raises(XfoilError, match="hung past the 0.05 s timeout"):
-        run_polar(naca_coordinates("0012"), 1e6, 0.0, 10.0, timeout_s=0.05)
+    with pytest.raises(XfoilError, match="hung past the 1 s timeout"):
+        run_polar(naca_coordinates("0012"), 1e6, 0.0, 10.0, timeout_s=1.0, executable=executable)
     assert time.perf_counter() - start < 10.0  # not the default 20 s per sweep
     spec = WingSpec("NACA0012", 0.2, 1.6, 10, 72, name="Wing")
-    table = build_table(spec, tmp_path / "cache", xfoil_timeout_s=0.05, neuralfoil=False)
+    table = build_table(spec, tmp_path / "cache", xfoil_timeout_s=1.0, xfoil_executable=executable,
+                        neuralfoil=False)
     assert table.provenance.approximate
     assert any("hung past" in w for w in table.provenance.warnings)
 
 
 def test_a_hung_xfoil_leaves_no_process_behind(tmp_path):
-    executable = _wrapper(tmp_path, f"echo $pid > {tmp_path}/pid")
+    executable = _wrapper(tmp_path, f"echo $pid > {tmp_path}/pid; {HANG}")
     with pytest.raises(XfoilError):
-        run_polar(naca_coordinates("0012"), 1e6, 0.0, 10.0, timeout_s=0.05, executable=executable)
+        run_polar(naca_coordinates("0012"), 1e6, 0.0, 10.0, timeout_s=1.0, executable=executable)
     for line in (tmp_path / "pid").read_text().split():
         deadline = time.monotonic() + 2.0  # SIGKILL is delivered asynchronously
         while Path(f"/proc/{int(line)}").exists() and not _is_zombie(int(line)):
