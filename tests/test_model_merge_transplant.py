@@ -22,10 +22,16 @@ def test_relative_package_and_file_references(tmp_path: Path, monkeypatch: pytes
     (pkg / "meshes").mkdir()
     (pkg / "meshes" / "wing.stl").write_text("solid x\nendsolid x\n")
     base = pkg / "urdf"
-    assert (
+    # a folder of that name above the model is not yet a package: reading outside is refused
+    with pytest.raises(PathRefused, match="outside the model folder"):
         resolve_reference("package://my_plane/meshes/wing.stl", base)
-        == (pkg / "meshes" / "wing.stl").resolve()
-    )
+    (pkg / "package.xml").write_text("<package><name>my_plane</name></package>")
+    assert resolve_reference("package://my_plane/meshes/wing.stl", base) == (pkg / "meshes" / "wing.stl").resolve()
+    # any folder above, named like a package, must not open everything under it
+    with pytest.raises(PathRefused):
+        resolve_reference(f"package://{tmp_path.name}/other/secret.stl", base)
+    # "~" is not the home folder in a URDF
+    assert resolve_reference("~/x.dat", base) == (base / "~" / "x.dat").resolve()
     assert (
         resolve_reference("../meshes/wing.stl", base, allow_outside=True)
         == (pkg / "meshes" / "wing.stl").resolve()

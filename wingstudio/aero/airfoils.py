@@ -359,7 +359,7 @@ def parse_profile(profile_str: str, base_dir: str | Path | None = None) -> Profi
         raise AirfoilError(f"profile {profile_str!r}: expected NACA followed by 4 or 5 digits")
     suffix = Path(text).suffix.lower()
     if suffix in (".dat", ".mat", ".csv"):
-        path = Path(text).expanduser()
+        path = Path(text)  # as the URDF wrote it: "~" is not expanded (aero-model.md §1)
         if not path.is_absolute() and base_dir is not None:
             path = Path(base_dir) / path
         return Profile(kind=suffix[1:], text=profile_str, path=path)

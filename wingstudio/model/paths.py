@@ -2,8 +2,9 @@
 
 A reference is relative to the URDF's folder, ``package://name/rest`` (the folder ``name`` found by
 searching upward from the URDF, then the entries of ``ROS_PACKAGE_PATH``), ``file://`` or absolute.
-A reference that resolves outside the model's folder (or the package folder that contains it) is
-refused unless the caller allows it: a model file must not make the studio read other files.
+A reference that resolves outside the model's folder (or the ROS package, a folder with a
+``package.xml``, that contains it) is refused unless the caller allows it: a model file must not
+make the studio read other files. ``~`` means nothing in a URDF and is not expanded.
 """
 
 from __future__ import annotations
@@ -49,8 +50,8 @@ def resolve_reference(ref: str, base_dir: Path, allow_outside: bool = False) -> 
                 f"package '{name}' not found above {base} nor in ROS_PACKAGE_PATH; "
                 "set ROS_PACKAGE_PATH or use a path relative to the URDF"
             )
-        if base.is_relative_to(root.resolve()):
-            allowed.append(root.resolve())
+        if base.is_relative_to(root.resolve()) and (root / "package.xml").is_file():
+            allowed.append(root.resolve())  # the ROS package (it has a package.xml) holding the model
         path = root / unquote(sub)
     elif ref.startswith("file://"):
         parsed = urlparse(ref)

@@ -31,7 +31,7 @@ import numpy as np
 import viser
 
 from wingstudio.model import Document
-from wingstudio.model.views import Wing, classify_profile
+from wingstudio.model.views import Wing
 
 from .debounce import Debouncer
 
@@ -56,14 +56,15 @@ class WingInputs:
     def of(wing: Wing, doc: Document) -> WingInputs:
         """The wing's inputs; a profile file outside the model's folder is ``refused`` (the
         studio reads model files only there unless the document allows more)."""
+        from wingstudio.aero import AeroInputError, WingSpec
+
         refused = None
-        parsed = classify_profile(wing.profile)
-        if parsed is not None and parsed.kind in ("dat", "mat", "csv"):
-            try:
-                doc.resolve(wing.profile)
-            except ValueError as err:
-                refused = str(err)
-        return WingInputs(wing.name, wing.profile, wing.chord_m, wing.span_m,
+        profile = wing.profile
+        try:  # the aero layer's own resolution, so the file checked is the file read
+            profile = WingSpec.from_wing(wing, doc.base_dir, doc.allow_outside).profile
+        except AeroInputError as err:
+            refused = str(err)
+        return WingInputs(wing.name, profile, wing.chord_m, wing.span_m,
                           wing.stall_angle_deg, wing.nominal_speed_mps,
                           wing.control_surface_chord_m, doc.base_dir, refused)
 
