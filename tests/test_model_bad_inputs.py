@@ -168,6 +168,14 @@ CASES = {
         ["joint 'j'", "'nolink' does not exist"],
     ),
     "two_roots": (robot(LINK.replace("body", "other")), 1, ["<robot>", "one root"]),
+    "joint_cycle": (robot(LINK.replace("body", "b") + LINK.replace("body", "c")
+                          + '<joint name="bc" type="fixed"><parent link="b"/><child link="c"/></joint>'
+                          '<joint name="cb" type="fixed"><parent link="c"/><child link="b"/></joint>'),
+                    1, ["<robot>", "not connected to the root", "cycle"]),
+    "no_links": ('<?xml version="1.0"?><robot name="empty"/>', 1, ["<robot>", "no links"]),
+    "param_divides_by_zero": (robot('<parameter name="z" value="0"/>' + wing(
+        'profile="flat plate" chord="1/$z" span="0.5" stall_angle="12" nominal_speed="8"')),
+        1, ["force_element 'w'", "cannot be evaluated"]),
     "rotated_wing": (
         robot(wing(inner='<parent link="body"/><origin xyz="0 0 0" rpy="1.5707 0 0"/>')),
         0,
@@ -220,5 +228,28 @@ def test_missing_file_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture)
     assert "nope.urdf" in capsys.readouterr().err
 
 
-def test_at_least_fifteen_cases() -> None:
-    assert len(CASES) >= 15
+BAD_FOR_FLYING = ["negative_chord", "joint_cycle", "no_links", "param_divides_by_zero", "profile_file_missing",
+                  "mesh_escapes", "parent_not_a_link"]
+COMMANDS = {"simulate": ["--duration", "0.1"], "trim": [], "modes": [], "coeffs": []}
+
+
+@pytest.mark.parametrize(("command", "case"), [
+    (c, k) for c in COMMANDS for k in BAD_FOR_FLYING
+    if not (c == "coeffs" and k == "parent_not_a_link")  # a wing's curves do not depend on its parent
+])
+def test_every_command_refuses_bad_input_without_a_traceback(case: str, command: str, tmp_path: Path,
+                                                            capsys: pytest.CaptureFixture) -> None:
+    text, _, _ = CASES[case]
+    path = tmp_path / f"{case}.urdf"
+    path.write_text(text)
+    rc = main([command, str(path), *COMMANDS[command]])
+    out = capsys.readouterr()
+    assert rc != 0 and "Traceback" not in out.out + out.err
+    assert path.name in out.err
+
+
+def test_export_to_an_unwritable_place_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    path = tmp_path / "ok.urdf"
+    path.write_text(robot(wing()))
+    assert main(["export", str(path), "-o", "/proc/no/such/place.urdf"]) == 2
+    assert "ok.urdf" in capsys.readouterr().err

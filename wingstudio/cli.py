@@ -1,7 +1,8 @@
 """The ``wingstudio`` command line: a thin layer over model, aero, dynamics and studio.
 
 Every command prints problems as ``severity: file: element: message`` and never a traceback for
-bad input; the exit status is 0 on success, 1 when the model has errors, 2 for unusable input.
+bad input. Exit status: 0 on success; 1 when ``check`` finds errors, a simulation diverges, a trim
+has no solution or a wing's table cannot be built; 2 for input that cannot be used at all.
 """
 
 from __future__ import annotations
@@ -328,8 +329,12 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.fn(args)
-    except ModelError as exc:
+    except ModelError as exc:  # its message names the file and the element
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except (ValueError, RuntimeError, OSError) as exc:  # the layers' errors: simulation, aero, files
+        where = getattr(args, "model", None) or getattr(args, "new", "")
+        print(f"error: {where}: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130

@@ -136,6 +136,26 @@ def _tree(doc: Document, links: set[str], add) -> None:
         children[j.child] = j.name
         if j.type == "revolute" and j.lower > j.upper:
             add("error", where, f"limit lower {j.lower} is above upper {j.upper}")
+    if not links:
+        add("error", "<robot>", "the model has no links")
+        return
     roots = [name for name in links if name not in children]
-    if links and len(roots) != 1:
+    if len(roots) != 1:
         add("error", "<robot>", f"the links must form one tree with one root; roots found: {sorted(roots)}")
+        return
+    kids: dict[str, list[str]] = {}
+    for j in doc.joints:
+        kids.setdefault(j.parent, []).append(j.child)
+    reached, stack = set(), [roots[0]]
+    while stack:
+        name = stack.pop()
+        if name not in reached:
+            reached.add(name)
+            stack.extend(kids.get(name, []))
+    cut_off = sorted(links - reached)
+    if cut_off:
+        add(
+            "error",
+            "<robot>",
+            f"links {cut_off} are not connected to the root {roots[0]!r} (their joints form a cycle)",
+        )

@@ -618,7 +618,7 @@ def _remove_indented(node: etree._Element) -> None:
     if prev is not None:
         prev.tail = tail
     else:
-        parent.text = tail if node.getnext() is not None or (tail and tail.strip()) else tail
+        parent.text = tail
     parent.remove(node)
 
 

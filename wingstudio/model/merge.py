@@ -112,8 +112,8 @@ def simulation_view(doc: Document) -> SimModel:
                     fe.name,
                     "control_surface",
                     fe.name,
-                    fe.control_surface_min_deflection_rad or -np.inf,
-                    fe.control_surface_max_deflection_rad or np.inf,
+                    fe.control_surface_min_deflection_rad,  # read with ∓inf defaults; 0 is a limit
+                    fe.control_surface_max_deflection_rad,
                 )
             )
     ordered = [bodies[n] for n in order if n in bodies]

@@ -44,7 +44,13 @@ def evaluate(text: str, params: dict[str, float]) -> float:
         tree = ast.parse(_REF.sub(r"__p_\1", t), mode="eval")
     except SyntaxError as exc:
         raise ParamError(f"{text!r} is not a valid expression") from exc
-    return _eval(tree.body, params, text)
+    try:
+        value = _eval(tree.body, params, text)
+    except (ArithmeticError, ValueError) as exc:  # 1/0, 10**1e6, ...
+        raise ParamError(f"{text!r} cannot be evaluated: {exc}") from exc
+    if not isinstance(value, float) or not math.isfinite(value):
+        raise ParamError(f"{text!r} does not evaluate to a finite real number")
+    return value
 
 
 def _eval(node: ast.AST, params: dict[str, float], text: str) -> float:

@@ -65,11 +65,10 @@ def parse(text: str) -> etree._Element:
     _refuse_doctype(text)
     parser = etree.XMLParser(**_PARSER_OPTIONS)
     try:
-        root = (
-            etree.fromstring(text.encode("utf-8"), parser)
-            if _has_decl(text)
-            else etree.fromstring(text, parser)
-        )
+        # lxml refuses a str with an encoding declaration: hand it bytes in the declared encoding
+        root = etree.fromstring(text.encode(_declared_encoding(text)), parser)
+    except (LookupError, UnicodeEncodeError) as exc:
+        raise XMLError(f"cannot encode the text as its declared encoding: {exc}") from exc
     except etree.XMLSyntaxError as exc:
         line = getattr(exc, "lineno", None)
         where = f"line {line}: " if line else ""
@@ -77,8 +76,9 @@ def parse(text: str) -> etree._Element:
     return root
 
 
-def _has_decl(text: str) -> bool:
-    return text.lstrip().startswith("<?xml")
+def _declared_encoding(text: str) -> str:
+    m = _DECL_ENCODING.match(text.lstrip("\ufeff").encode("ascii", "replace")[:200])
+    return m.group(1).decode("ascii") if m else "utf-8"
 
 
 # --- source spans ---------------------------------------------------------------------------
@@ -161,10 +161,6 @@ def _root_start(text: str) -> int:
 # --- lossless writer -----------------------------------------------------------------------------
 
 _ATTR = re.compile(r"""([^\s=/>]+)\s*=\s*("[^"]*"|'[^']*')""")
-
-
-def _local(tag: str) -> str:
-    return tag.rsplit("}", 1)[-1]
 
 
 class SourceMap:
