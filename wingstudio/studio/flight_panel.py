@@ -125,9 +125,15 @@ class FlightPanel:
 
     def analyse(self) -> concurrent.futures.Future:
         """Run the analysis in the worker; the panel and markers update when it ends."""
+        try:
+            gamma, speed = _optional(self._gamma.value), _optional(self._speed.value)
+        except ValueError:
+            self._text.content = "**Flight path and speed must be numbers** (or blank)."
+            failed: concurrent.futures.Future = concurrent.futures.Future()
+            failed.set_exception(ValueError("flight path and speed must be numbers or blank"))
+            return failed
         self._text.content = "**Analysing…** (coefficient tables, trim, linearisation)"
         self._analyse.disabled = True
-        gamma, speed = _optional(self._gamma.value), _optional(self._speed.value)
         future = self._pool.submit(analyse, self.session, gamma, speed)
         future.add_done_callback(self._done)
         return future

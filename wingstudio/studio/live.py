@@ -41,7 +41,14 @@ import numpy as np
 import viser
 import viser.transforms as tf
 
-from wingstudio.dynamics import DivergenceError, Recorder, Simulation, SimulationError, State
+from wingstudio.dynamics import (
+    DivergenceError,
+    Recorder,
+    Simulation,
+    SimulationError,
+    State,
+    WorldError,
+)
 from wingstudio.model import ModelError
 from wingstudio.model.sim import SimModel
 
@@ -436,7 +443,11 @@ class LivePanel:
 
     def set_input(self, name: str, value: float) -> None:
         """Set an input in its simulation units (rad, or the thrust's units); moves its slider."""
-        slider, handle = self._sliders[name]
+        with self._wake:
+            entry = self._sliders.get(name)
+        if entry is None:
+            raise KeyError(f"no input named {name!r}; inputs: {', '.join(self._sliders)}")
+        slider, handle = entry
         handle.value = float(np.clip(value / slider.factor, slider.lower, slider.upper))
 
     def close(self) -> None:
@@ -488,19 +499,23 @@ class LivePanel:
         sliders = input_sliders(model)
         if [s for s, _ in self._sliders.values()] == sliders:
             return
-        shown = {name: float(handle.value) for name, (_, handle) in self._sliders.items()}
-        for _, handle in self._sliders.values():
+        with self._wake:
+            old = dict(self._sliders)
+        shown = {name: float(handle.value) for name, (_, handle) in old.items()}
+        for _, handle in old.values():
             handle.remove()
-        self._sliders = {}
-        self._inputs = {}
+        new_sliders: dict[str, tuple[Slider, viser.GuiSliderHandle]] = {}
+        new_inputs: dict[str, float] = {}
         with self._inputs_folder:
             for s in sliders:
                 initial = float(np.clip(shown.get(s.name, 0.0), s.lower, s.upper))
                 handle = self.server.gui.add_slider(s.label, s.lower, s.upper, s.step, initial)
                 handle.on_update(lambda _, s=s, h=handle: self._slider_moved(s, h))
-                self._sliders[s.name] = (s, handle)
-                self._inputs[s.name] = initial * s.factor
-        self._inputs_changed = True
+                new_sliders[s.name] = (s, handle)
+                new_inputs[s.name] = initial * s.factor
+        with self._wake:  # GUI callbacks read these from other threads
+            self._sliders, self._inputs = new_sliders, new_inputs
+            self._inputs_changed = True
 
     def _slider_moved(self, slider: Slider, handle: viser.GuiSliderHandle) -> None:
         with self._wake:
@@ -532,7 +547,12 @@ class LivePanel:
     def _download_csv(self, event: viser.GuiEvent) -> None:
         if event.client is None:
             return
-        data = self.csv_bytes().result(timeout=30.0)
+        try:
+            data = self.csv_bytes().result(timeout=30.0)
+        except concurrent.futures.TimeoutError:
+            self._notify("Download CSV", "the simulation is busy (building the world?): try again",
+                         event.client)
+            return
         if data is None:
             self._notify("Download CSV", "nothing recorded yet: press Play first", event.client)
             return
@@ -654,7 +674,7 @@ class LivePanel:
         self._playing = False
         try:
             sim = self._build()
-        except (SimulationError, ModelError) as exc:
+        except (SimulationError, ModelError, WorldError) as exc:
             self.sim = None
             self.recorder = None
             self.state = "error"
