@@ -350,19 +350,21 @@ def parse_profile(profile_str: str, base_dir: str | Path | None = None) -> Profi
     ``.dat``, ``.mat`` or ``.csv`` → that kind, with ``path`` resolved against ``base_dir`` (the
     folder of the URDF) when relative. The file's existence is not checked here.
     """
+    from wingstudio.model import classify_profile  # the one definition of the profile kinds
+
     text = profile_str.strip()
-    if " ".join(text.lower().replace("_", " ").split()) == "flat plate":
+    parsed = classify_profile(text)
+    if parsed is not None and parsed.kind == "flat_plate":
         return Profile(kind="flat_plate", text=profile_str)
-    if re.match(r"^naca[\s_-]*\d+$", text, flags=re.IGNORECASE):
-        return Profile(kind="naca", text=profile_str, code=_naca_digits(text))
-    if re.match(r"^naca", text, flags=re.IGNORECASE) and not Path(text).suffix:
-        raise AirfoilError(f"profile {profile_str!r}: expected NACA followed by 4 or 5 digits")
-    suffix = Path(text).suffix.lower()
-    if suffix in (".dat", ".mat", ".csv"):
-        path = Path(text)  # as the URDF wrote it: "~" is not expanded (aero-model.md §1)
+    if parsed is not None and parsed.kind == "naca":
+        return Profile(kind="naca", text=profile_str, code=parsed.value)
+    if parsed is not None:
+        path = Path(text)  # as the URDF wrote it: "~" is not expanded
         if not path.is_absolute() and base_dir is not None:
             path = Path(base_dir) / path
-        return Profile(kind=suffix[1:], text=profile_str, path=path)
+        return Profile(kind=parsed.kind, text=profile_str, path=path)
+    if re.match(r"^naca", text, flags=re.IGNORECASE):
+        _naca_digits(text)  # raises with the digit count and what to use instead
     raise AirfoilError(
         f"profile {profile_str!r}: not understood; use 'flat plate', a NACA 4- or 5-digit code "
         f"(NACA2412), or a .dat coordinate file, a .mat spline file or a .csv table"

@@ -9,6 +9,7 @@ of a child frame C in its parent frame P, with fixed-axis roll-pitch-yaw.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -244,16 +245,18 @@ PROFILE_KINDS = "use 'flat plate', NACAxxxx, NACAxxxxx, or a .dat, .mat or .csv 
 
 
 def classify_profile(text: str) -> ParsedProfile | None:
-    """Classify a ``profile`` attribute; ``None`` when it is none of the known kinds."""
+    """Classify a ``profile`` attribute; ``None`` when it is none of the known kinds.
+
+    The one definition the model's checks and the aero layer share: ``flat plate`` in any case,
+    with spaces, ``_`` or ``-`` (``flatplate`` too); ``NACA`` and 4 or 5 digits (``NACA 2412``,
+    ``naca_23012``); any name ending in ``.dat``, ``.mat`` or ``.csv`` is a file (``naca0010.dat``
+    is a file).
+    """
     t = text.strip()
-    if t.lower().replace("_", " ") in ("flat plate", "flatplate", "flat-plate"):
-        return ParsedProfile("flat_plate")
     suffix = t.rsplit(".", 1)[-1].lower() if "." in t else ""
-    if suffix in ("dat", "mat", "csv"):  # a file, whatever its name (naca0010.dat is a file)
+    if suffix in ("dat", "mat", "csv"):
         return ParsedProfile(suffix, t)
-    upper = t.upper().replace(" ", "")
-    if upper.startswith("NACA"):
-        digits = upper[4:]
-        if digits.isdigit() and len(digits) in (4, 5):
-            return ParsedProfile("naca", digits)
-    return None
+    if " ".join(t.lower().replace("_", " ").replace("-", " ").split()) in ("flat plate", "flatplate"):
+        return ParsedProfile("flat_plate")
+    m = re.match(r"^naca[\s_-]*(\d{4,5})$", t, flags=re.IGNORECASE)
+    return ParsedProfile("naca", m.group(1)) if m else None
