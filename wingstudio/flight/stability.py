@@ -31,11 +31,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from wingstudio.aero.table import RHO_KG_M3
 from wingstudio.model import Document, SimModel
 
 from .mass import body_poses, mass_properties
 
-RHO = 1.204  # kg/m³, Drake's air density (aero-model.md §3)
 CoefficientFunction = Callable[[float], tuple[float, float, float]]
 
 
@@ -108,7 +108,7 @@ def static_stability(
     span = sum(r[0].element.span_m for r in main)
     c_ref = area / span
     x_main = sum(r[1] * r[0].element.area_m2 for r in main) / area
-    cla_main = sum(r[2] for r in main) / (0.5 * RHO * area)
+    cla_main = sum(r[2] for r in main) / (0.5 * RHO_KG_M3 * area)
     eps = 2.0 * cla_main / (np.pi * span * span / area) if downwash else 0.0
     contributions = []
     for w, x, dl, dm, _ in rows:

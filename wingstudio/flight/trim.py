@@ -23,8 +23,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from wingstudio.dynamics import Simulation, State
-
-G = 9.81
+from wingstudio.dynamics.world import GRAVITY_MPS2 as G
 
 
 class TrimError(ValueError):

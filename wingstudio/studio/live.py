@@ -49,6 +49,7 @@ from wingstudio.dynamics import (
     State,
     WorldError,
 )
+from wingstudio.dynamics.world import GRAVITY_MPS2
 from wingstudio.model import ModelError
 from wingstudio.model.sim import SimModel
 
@@ -70,7 +71,6 @@ TRAIL_EVERY_S = 0.1
 TRAIL_CHUNK = 64
 PLOT_POINTS = 800
 GROUND_Z_M = 0.0
-GRAVITY_MPS2 = 9.81
 
 
 @dataclass(frozen=True)
