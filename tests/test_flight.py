@@ -51,6 +51,23 @@ def test_neutral_point_matches_the_closed_form(downwash: bool) -> None:
     assert result.static_margin == pytest.approx((-0.02 - result.x_np_m) / WING_C)
 
 
+def test_neutral_point_counts_each_surface_s_moment_slope() -> None:
+    """With given linear tables (dimensional: c_L = k·α, c_M = m·α, nose up), the neutral point is
+    x_np = (Σ k_i x_i + Σ m_i) / Σ k_i (no downwash); a cambered section's C_mα moves it."""
+    k_w, m_w, k_t, m_t = 0.8, -0.004, 0.1, 0.0005
+
+    def linear(k: float, m: float):
+        return lambda a: (k * a, 0.0 * a, m * a)
+
+    tables = {"wing": linear(k_w, m_w), "tail": linear(k_t, m_t)}
+    result = static_stability(wing_tail(-0.02), tables, downwash=False)
+    expected = (k_w * 0.0 + k_t * X_TAIL + m_w + m_t) / (k_w + k_t)
+    assert abs(result.x_np_m - expected) < 1e-6
+    without_moments = static_stability(wing_tail(-0.02), {"wing": linear(k_w, 0), "tail": linear(k_t, 0)},
+                                       downwash=False)
+    assert without_moments.x_np_m - result.x_np_m == pytest.approx(-(m_w + m_t) / (k_w + k_t))
+
+
 def _perturbed_run(doc: Document, seconds: float) -> tuple[np.ndarray, np.ndarray]:
     """Trim, nudge the pitch rate, fly; (times, |pitch − trim pitch|) until 1 rad or the end."""
     sim = Simulation(doc, planar=True)

@@ -404,7 +404,7 @@ def _avl_surface(doc: Document, label: str, names: list[str]) -> str:
 def test_avl_finds_the_models_stable(model: tuple[str, Document], tmp_path: Path) -> None:
     """Real AVL on the wing and tail: the CG is ahead of its neutral point, by at least as much
     as the estimate says (the far-field downwash 2a/(πAR) overstates the downwash at the tail)."""
-    optvl = pytest.importorskip("optvl")
+    import optvl  # a core dependency: AVL must really run here
     name, doc = model
     _, cg = _centre_of_mass(doc)
     wings = WING_SURFACES[name]
