@@ -205,17 +205,15 @@ def cmd_serve(args: argparse.Namespace) -> int:
 def _trim_point(args: argparse.Namespace):
     """(document, planar simulation, trim point), or None after printing why there is no trim."""
     from .dynamics import Simulation
+    from .dynamics.cli import parse_inputs
     from .flight import TrimError, trim
 
     doc = _load(args.model, args.allow_outside)
-    fixed = {}
-    for item in args.input or []:
-        name, _, value = item.partition("=")
-        try:
-            fixed[name] = float(value)
-        except ValueError:
-            print(f"error: --input {item!r}: give NAME=VALUE with a number", file=sys.stderr)
-            return None
+    try:
+        fixed = parse_inputs(args.input or [])
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return None
     sim = Simulation(doc, planar=True)
     gamma = math.radians(args.gamma_deg) if args.gamma_deg is not None else None
     try:

@@ -76,11 +76,15 @@ def pitch_input(sim: Simulation) -> str | None:
     )
 
 
+def nominal_speed(sim: Simulation) -> float:
+    """The main (largest) wing's nominal speed, m/s (10 for a model without wings)."""
+    wings = [w.element for w in sim.model.wings]
+    return max(wings, key=lambda w: w.area_m2).nominal_speed_mps if wings else 10.0
+
+
 def _pitch_effect(sim: Simulation, name: str) -> float:
     i = sim.input_names.index(name)
-    s0 = sim.initial_state(
-        speed_mps=sim.model.wings[0].element.nominal_speed_mps if sim.model.wings else 10.0
-    )
+    s0 = sim.initial_state(speed_mps=nominal_speed(sim))
     u = np.zeros(len(sim.input_names))
     u[i] = 0.05
     a_plus = sim.accelerations(s0, u)
@@ -138,11 +142,10 @@ def trim(
         f"input:{n}" for n in (pitch_input(sim), thrust_input(sim)) if n is not None and n not in fixed_inputs
     ]
     wings = [w.element for w in sim.model.wings]
-    main_wing = max(wings, key=lambda w: w.area_m2) if wings else None
     # too many unknowns: fly at the main wing's nominal speed, then level
     if len(free) > n_eq and "speed" in free:
         free.remove("speed")
-        speed_mps = guess_speed_mps or (main_wing.nominal_speed_mps if main_wing else 10.0)
+        speed_mps = guess_speed_mps or nominal_speed(sim)
     if len(free) > n_eq and "gamma" in free:
         free.remove("gamma")
         gamma_rad = 0.0
@@ -154,7 +157,7 @@ def trim(
     lows, highs = sim.input_limits()
     lower = dict(zip(sim.input_names, lows, strict=True))
     upper = dict(zip(sim.input_names, highs, strict=True))
-    V0 = guess_speed_mps or speed_mps or (main_wing.nominal_speed_mps if main_wing else 10.0)
+    V0 = guess_speed_mps or speed_mps or nominal_speed(sim)
     c_ref = max((w.chord_m for w in wings), default=0.1)
     x0, lo, hi = [], [], []
     for name in free:

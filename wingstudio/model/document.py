@@ -260,7 +260,7 @@ class Document:
 
     def force_element_node(self, name: str) -> etree._Element:
         for fe in reader.children(self.root, "force_element"):
-            if (fe.get("name") or "").replace(".", "_") == name:
+            if reader.element_name(fe) == name:
                 return fe
         raise ModelError(f"{self.file}: no force_element named {name!r}")
 
@@ -389,7 +389,7 @@ class Document:
 
     def _view_of(self, body: etree._Element) -> ForceElement:
         fe = body.getparent()
-        return self.force_element((fe.get("name") or "").replace(".", "_"))
+        return self.force_element(reader.element_name(fe))
 
     def _rename(self, fe: etree._Element, new: str) -> None:
         fe.set("name", new)

@@ -47,6 +47,11 @@ def child(el: etree._Element, name: str) -> etree._Element | None:
     return next(children(el, name), None)
 
 
+def element_name(fe: etree._Element) -> str:
+    """A ``<force_element>``'s name as Drake used it: ``.`` replaced by ``_``."""
+    return (fe.get("name") or "").replace(".", "_")
+
+
 def force_body(fe: etree._Element) -> etree._Element | None:
     """The one element inside a ``<force_element>`` that says what it is."""
     return next((c for c in children(fe) if local(c) in FORCE_TAGS), None)
@@ -291,7 +296,7 @@ class Reader:
         )
 
     def force_element(self, el: etree._Element) -> ForceElement | None:
-        name = (el.get("name") or "").replace(".", "_")
+        name = element_name(el)
         body = force_body(el)
         where = f"force_element '{name}'"
         if not name:

@@ -103,12 +103,10 @@ def transplant(old: Document, new: Document) -> TransplantReport:
         if existing:
             report.collisions_replaced[name or ""] = len(existing)
 
-    new_fe = {
-        (fe.get("name") or "").replace(".", "_"): fe for fe in reader.children(new.root, "force_element")
-    }
+    new_fe = {reader.element_name(fe): fe for fe in reader.children(new.root, "force_element")}
     anchor = list(new_fe.values())[-1] if new_fe else None
     for fe in reader.children(old.root, "force_element"):
-        name = (fe.get("name") or "").replace(".", "_")
+        name = reader.element_name(fe)
         body = reader.force_body(fe)
         parent = reader.child(body, "parent") if body is not None else None
         if parent is None or parent.get("link") not in new_links:
