@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 from conftest import DRAKE_MODELS, GLIDER_URDF, PLANE_URDF, SAMPLE_GLIDER, SAMPLE_PLANE
+from test_dyn_support import reference_wing_loads
 
 from wingstudio.dynamics import Recorder, Simulation
 from wingstudio.dynamics.sampling import random_condition
@@ -155,7 +156,6 @@ def test_sample_glider_planar_and_3d_agree(sims) -> None:
 def test_plane_loads_match_the_reference_force_functions(sims) -> None:
     """Five bodies, the rudder's wing frame turned 90° by its joint: the simulator's inline loads
     against ``forces.wing_load`` evaluated from DART's poses and velocities."""
-    from wingstudio.dynamics.forces import wing_load
 
     sim = sims[PLANE_URDF.name]
     rng = np.random.default_rng(5)
@@ -164,13 +164,8 @@ def test_plane_loads_match_the_reference_force_functions(sims) -> None:
         sim.reset(state)
         sim.step(u)
         loads = sim.element_loads()
-        X = sim.poses()
-        vel = sim.velocities()
         for w in sim.model.wings:
-            X_WW = X[w.body] @ w.X_BW
-            w_W, v_W = vel[w.body]
-            v_WoW = v_W + np.cross(w_W, X_WW[:3, 3] - X[w.body][:3, 3])
-            ref = wing_load(X_WW[:3, :3], v_WoW, sim.tables[w.element.name])
+            ref, _, _ = reference_wing_loads(sim, sim.tables)[w.element.name]
             scale = np.linalg.norm(ref.force_F) + 1e-12
             np.testing.assert_allclose(loads[w.element.name].force_W, ref.force_F,
                                        atol=1e-9 * scale)

@@ -12,6 +12,7 @@ from test_dyn_support import (
     glider,
     glider_tables,
     propellor_block,
+    reference_wing_loads,
     winged_block,
 )
 
@@ -23,7 +24,6 @@ from wingstudio.dynamics import (
     SimulationError,
     State,
 )
-from wingstudio.dynamics.forces import wing_load
 from wingstudio.dynamics.world import GRAVITY_MPS2
 
 G_W = np.array([0.0, 0.0, -GRAVITY_MPS2])
@@ -155,13 +155,9 @@ def test_simulator_loads_match_the_reference_force_functions() -> None:
                                   joint_positions={"ElevatorHinge": rng.uniform(-0.5, 0.5)})
         sim.reset(state)
         loads = sim.element_loads()
-        X = sim.poses()
-        vel = sim.velocities()
+        references = reference_wing_loads(sim, tables)
         for w in sim.model.wings:
-            X_WW = X[w.body] @ w.X_BW
-            w_W, v_W = vel[w.body]
-            v_WoW = v_W + np.cross(w_W, X_WW[:3, 3] - X[w.body][:3, 3])
-            ref = wing_load(X_WW[:3, :3], v_WoW, tables[w.element.name])
+            ref, v_WoW, X_WW = references[w.element.name]
             # the simulator interpolates a 0.1° table linearly: ~1e-5 of the load
             np.testing.assert_allclose(loads[w.element.name].force_W, ref.force_F,
                                        atol=1e-4 * np.linalg.norm(ref.force_F) + 1e-12)

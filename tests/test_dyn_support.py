@@ -28,6 +28,22 @@ def flat_plate(area_m2: float):
     return table
 
 
+def reference_wing_loads(sim, tables) -> dict:
+    """Every wing's load from the pure force function ``wing_load`` at the simulation's state:
+    ``{name: (WingLoad in world, v_WoW the wing origin's velocity, X_WW the wing's pose)}``."""
+    from wingstudio.dynamics.forces import wing_load
+
+    X = sim.poses()
+    vel = sim.velocities()
+    out = {}
+    for w in sim.model.wings:
+        X_WW = X[w.body] @ w.X_BW
+        w_W, v_W = vel[w.body]
+        v_WoW = v_W + np.cross(w_W, X_WW[:3, 3] - X[w.body][:3, 3])
+        out[w.element.name] = (wing_load(X_WW[:3, :3], v_WoW, tables[w.element.name]), v_WoW, X_WW)
+    return out
+
+
 def pose(xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> np.ndarray:
     return Origin(tuple(xyz), tuple(rpy)).matrix()
 
