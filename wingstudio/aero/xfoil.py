@@ -105,12 +105,18 @@ def xfoil_version(executable: str | None = None) -> str | None:
         return None
     if path not in _VERSION_CACHE:
         with tempfile.TemporaryDirectory(prefix="wsv") as tmp:
-            try:
-                out = subprocess.run(
-                    [path], input="QUIT\n", capture_output=True, text=True, timeout=10.0, cwd=tmp
-                ).stdout
-            except (OSError, subprocess.TimeoutExpired):
-                out = ""
+            out = ""
+            try:  # its own session, so a hung XFOIL and all it spawned are killed, like a run's
+                proc = subprocess.Popen([path], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                        stderr=subprocess.DEVNULL, text=True, cwd=tmp,
+                                        start_new_session=True)
+            except OSError:
+                proc = None
+            if proc is not None:
+                try:
+                    out = proc.communicate("QUIT\n", timeout=10.0)[0]
+                except subprocess.TimeoutExpired:
+                    _kill_group(proc)
         match = re.search(r"XFOIL\s+Version\s+([\w.]+)", out)
         _VERSION_CACHE[path] = match.group(1) if match else "unknown"
     return _VERSION_CACHE[path]
