@@ -147,12 +147,11 @@ def _continuous(A_d: np.ndarray, B_d: np.ndarray, dt_s: float) -> tuple[np.ndarr
     return L[:n, :n], L[:n, n:]
 
 
-def _rigid_indices(sim: Simulation) -> tuple[list[int], list[int]]:
-    """(rigid-body states, joint states) of the planar state vector."""
+def rigid_states(sim: Simulation) -> list[int]:
+    """The planar state vector's rigid-body entries that enter the dynamics: pitch, vertical and
+    forward speed, pitch rate (root z and x do not: the air is uniform)."""
     n = len(sim.position_names)
-    rigid = [0, 1, 2, n, n + 1, n + 2]
-    joints = [i for i in range(2 * n) if i not in rigid]
-    return rigid, joints
+    return [2, n, n + 1, n + 2]
 
 
 def modes(sim: Simulation, lin: LinearModel, speed_mps: float) -> list[Mode]:
@@ -169,7 +168,7 @@ def modes(sim: Simulation, lin: LinearModel, speed_mps: float) -> list[Mode]:
         if i in (n, n + 1):
             scale[k] = 1.0 / speed_mps
     lam, vec = np.linalg.eig(A)
-    rigid, joints = _rigid_indices(sim)
+    rigid = rigid_states(sim)
     rigid_k = [k for k, i in enumerate(keep) if i in rigid]
     out: list[Mode] = []
     seen = set()
@@ -227,7 +226,7 @@ def reduced_model(sim: Simulation, lin: LinearModel) -> tuple[np.ndarray, np.nda
     """(A, B, states) of the rigid-body motion with the servoed joints residualised (their fast
     dynamics set to equilibrium: a singular perturbation), root x and z dropped."""
     n = len(sim.position_names)
-    rigid = [2, n, n + 1, n + 2]  # pitch, vertical and forward speed, pitch rate
+    rigid = rigid_states(sim)
     fast = [i for i in range(2 * n) if i not in (0, 1, *rigid)]
     A, B = lin.A, lin.B
     if not fast:
