@@ -259,19 +259,25 @@ def test_state_round_trips() -> None:
     assert len(saved.vector()) == 2 * len(sim.position_names)
 
 
-def test_input_matrix_thrust_column_is_the_generalised_thrust_force() -> None:
-    sim = Simulation(winged_block(thrust_axis=(0.0, 0.6, 0.8)), tables={"W": const_table()})
+@pytest.mark.parametrize("element", ["thrust", "propellor"])
+def test_input_matrix_column_is_the_generalised_force_of_the_input(element: str) -> None:
+    """B(q)·u applied as joint forces moves the model as the element's own force (and, for a
+    propellor, its moment) does."""
+    if element == "thrust":
+        sim, name = Simulation(winged_block(thrust_axis=(0.0, 0.6, 0.8)), tables={"W": const_table()}), "T"
+    else:
+        sim, name = Simulation(propellor_block()), "P"
     state = sim.initial_state(rpy_rad=(0.3, 0.2, -0.4), w_WB_W_radps=(0.5, 0.1, 0.0))
     sim.reset(state)
     B = sim.input_matrix()
-    sim.step({"T": 2.0})
-    with_thrust = sim.state.v
+    sim.step({name: 2.0})
+    with_input = sim.state.v
     sim.reset(state)
-    sim.step({"T": 0.0})
+    sim.step({name: 0.0})
     sim.reset(state)
     sim._skel.setForces(B[:, 0] * 2.0)
     sim.step()
-    np.testing.assert_allclose(sim.state.v, with_thrust, atol=1e-9)
+    np.testing.assert_allclose(sim.state.v, with_input, atol=1e-9)
 
 
 def test_ground_stops_a_falling_block() -> None:
@@ -378,21 +384,6 @@ def test_propellor_pushes_and_twists_about_its_axis() -> None:
     load = sim.element_loads()["P"]
     np.testing.assert_allclose(load.force_W, [0.0, 6.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(load.p_WE, [0.0, 0.1, 0.0], atol=1e-12)
-
-
-def test_input_matrix_propellor_column_includes_its_moment() -> None:
-    sim = Simulation(propellor_block())
-    state = sim.initial_state(rpy_rad=(0.3, 0.2, -0.4), w_WB_W_radps=(0.5, 0.1, 0.0))
-    sim.reset(state)
-    B = sim.input_matrix()
-    sim.step({"P": 2.0})
-    with_propellor = sim.state.v
-    sim.reset(state)
-    sim.step({"P": 0.0})
-    sim.reset(state)
-    sim._skel.setForces(B[:, 0] * 2.0)
-    sim.step()
-    np.testing.assert_allclose(sim.state.v, with_propellor, atol=1e-9)
 
 
 def test_coefficient_tables_are_used_node_for_node_and_their_warnings_kept() -> None:
