@@ -139,7 +139,7 @@ def trim(
     if speed_mps is None:
         free.insert(0, "speed")
     free += [
-        f"input:{n}" for n in (pitch_input(sim), thrust_input(sim)) if n is not None and n not in fixed_inputs
+        f"input:{n}" for n in (pitch_input(sim), thrust) if n is not None and n not in fixed_inputs
     ]
     wings = [w.element for w in sim.model.wings]
     # too many unknowns: fly at the main wing's nominal speed, then level
@@ -164,7 +164,7 @@ def trim(
         if name == "speed":
             x0.append(V0), lo.append(0.2 * V0), hi.append(5.0 * V0)
         elif name == "gamma":
-            x0.append(-0.05 if thrust_input(sim) is None else 0.0), lo.append(-1.2), hi.append(1.2)
+            x0.append(-0.05 if thrust is None else 0.0), lo.append(-1.2), hi.append(1.2)
         elif name == "theta":
             x0.append(0.03), lo.append(-1.2), hi.append(1.2)
         elif name.startswith("joint:"):
@@ -172,7 +172,7 @@ def trim(
             x0.append(0.0), lo.append(max(j.lower, -1.5)), hi.append(min(j.upper, 1.5))
         else:
             a, b = max(lower[name[6:]], -1e6), min(upper[name[6:]], 1e6)
-            mid = 0.5 * (a + b) if name[6:] == thrust_input(sim) else 0.0
+            mid = 0.5 * (a + b) if name[6:] == thrust else 0.0
             x0.append(min(max(mid, a), b)), lo.append(a), hi.append(b)
     x0 = np.clip(np.array(x0, float), np.array(lo) + 1e-9, np.array(hi) - 1e-9)
 
