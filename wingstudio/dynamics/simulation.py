@@ -155,16 +155,13 @@ def _default_table(sim_wing: SimWing, base_dir: Path, control_surface: bool,
     from wingstudio.aero import AeroInputError, WingSpec, build_table
 
     wing = sim_wing.element
-    if control_surface:
-        spec = WingSpec("flat plate", wing.control_surface_chord_m, wing.span_m,
-                        wing.stall_angle_deg, wing.nominal_speed_mps, base_dir=base_dir,
-                        name=f"{wing.name}_control_surface")
-    else:
-        try:
-            spec = WingSpec.from_wing(wing, base_dir, allow_outside)
-        except AeroInputError as exc:
-            raise SimulationError(f"wing '{wing.name}': no coefficient table: {exc}") from exc
     try:
+        if control_surface:
+            spec = WingSpec("flat plate", wing.control_surface_chord_m, wing.span_m,
+                            wing.stall_angle_deg, wing.nominal_speed_mps, base_dir=base_dir,
+                            name=f"{wing.name}_control_surface")
+        else:
+            spec = WingSpec.from_wing(wing, base_dir, allow_outside)
         return build_table(spec, **options)
     except AeroInputError as exc:
         raise SimulationError(f"wing '{wing.name}': no coefficient table: {exc}") from exc
