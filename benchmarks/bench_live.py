@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from e2e.conftest import CHROMIUM, CHROMIUM_ARGS, VIEWPORT, Server  # the e2e tests' helpers
-from e2e.test_studio_browser import row_inputs
+from e2e.pages import row_inputs, show_tab
 from e2e.viser_wire import WireLog
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -61,6 +61,7 @@ def main() -> None:
             page.goto(server.url)
             page.get_by_text("Convention").wait_for(timeout=60_000)
             page.wait_for_timeout(2000)
+            show_tab(page, "Fly")   # the live controls sit in the Fly tab
             fill(page.get_by_label("initial height (m)"), "100")
             fill(page.get_by_label("pause at t (s, 0 = never)"), f"{args.seconds:g}")
             present = [label for label in SLIDERS if page.get_by_text(label, exact=True).count()]
