@@ -8,12 +8,11 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 import pytest
-from conftest import DATA
+from conftest import SAMPLE_PLANE
 
-from wingstudio.dynamics import Simulation
 from wingstudio.export.common import ExportError
 from wingstudio.export.jsbsim import export_jsbsim
-from wingstudio.flight import mass_properties, trim
+from wingstudio.flight import aircraft_simulation, mass_properties, trim
 from wingstudio.model import Document, Propellor
 
 FT = 0.3048
@@ -25,45 +24,55 @@ def doublet(t: float) -> float:
     return DOUBLET_RAD if 0.5 <= t < 1.0 else (-DOUBLET_RAD if 1.0 <= t < 1.5 else 0.0)
 
 
-# The plane these figures were measured on: the sample plane before its redesign (commit 63cde8e,
-# kept for the simulator's reference runs): pitch 4.0 %, speed 5.3 % RMS of the excursion. On the
-# redesigned sample plane (incidences, flat-plate tail) the speed differs by 13 % (pitch 6.7 %):
-# issue 14 stays open on that (docs/export-jsbsim.md).
-SAMPLE_PLANE = DATA / "sim_reference" / "samples_63cde8e" / "plane" / "plane.urdf"
+ELEVATOR_NEAR_ZERO_RAD = 1e-4
+"""At the nominal 11 m/s the redesigned plane trims with its elevator 0.02° from zero, where 5 %
+is 1e-5 rad, below what the two engines' gravity (JSBSim's 9.806 m/s² at 45° latitude against
+9.81) moves it; there the elevator is compared to 1e-4 rad (0.006°) instead."""
+
+
+def jsbsim_trimmed(out, V_mps: float) -> jsbsim.FGFDMExec:
+    """The exported aircraft in the real JSBSim FDM, trimmed level at ``V_mps`` by its own
+    longitudinal trim (``simulation/do_simple_trim = 0``)."""
+    fdm = jsbsim.FGFDMExec(str(out.root), None)
+    fdm.set_debug_level(0)
+    fdm.load_model(out.aircraft)
+    fdm.set_dt(1e-3)
+    fdm["ic/lat-geod-deg"] = 45.0                # JSBSim's WGS84 gravity with the Earth's spin is ≈9.806 m/s² (9.78 at the equator)
+    fdm["ic/h-sl-ft"] = 176.0 / FT               # where the standard density is the tables' 1.204
+    fdm["ic/vt-fps"] = V_mps / FT
+    fdm["ic/gamma-deg"] = 0.0
+    fdm.run_ic()
+    fdm["simulation/do_simple_trim"] = 0
+    return fdm
 
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory) -> tuple:
     doc = Document.load(SAMPLE_PLANE)
     out = export_jsbsim(doc, tmp_path_factory.mktemp("jsbsim") / "out")
-    fdm = jsbsim.FGFDMExec(str(out.root), None)
-    fdm.set_debug_level(0)
-    fdm.load_model(out.aircraft)
-    fdm.set_dt(1e-3)
-    V = 11.0
-    fdm["ic/lat-geod-deg"] = 45.0                # JSBSim's WGS84 gravity with the Earth's spin is ≈9.806 m/s² (9.78 at the equator)
-    fdm["ic/h-sl-ft"] = 176.0 / FT               # where the standard density is the tables' 1.204
-    fdm["ic/vt-fps"] = V / FT
-    fdm["ic/gamma-deg"] = 0.0
-    fdm.run_ic()
-    fdm["simulation/do_simple_trim"] = 0          # JSBSim's own longitudinal trim
-    return doc, out, fdm
+    return doc, out, jsbsim_trimmed(out, 11.0)
 
 
-def test_jsbsim_trim_agrees_with_wingstudio_trim(exported) -> None:
-    doc, out, fdm = exported
+@pytest.mark.parametrize("V_mps", [9.5, 11.0, 12.5])
+def test_jsbsim_trim_agrees_with_wingstudio_trim(exported, V_mps: float) -> None:
+    """JSBSim's trim of the exported tables (built at 11 m/s) against ``wingstudio trim`` of the
+    aircraft the simulator flies, at the nominal speed and on either side of it (elevator up and
+    down)."""
+    doc, out, _ = exported
+    fdm = jsbsim_trimmed(out, V_mps)
     assert abs(fdm["atmosphere/rho-slugs_ft3"] * 515.3788 - 1.204) < 1e-3
-    ours = trim(Simulation(doc, planar=True), speed_mps=11.0, gamma_rad=0.0)
+    ours = trim(aircraft_simulation(doc, planar=True), speed_mps=V_mps, gamma_rad=0.0)
     elevator = -fdm["fcs/elevator-pos-rad"]                    # JSBSim: trailing edge down positive
-    throttle = fdm["fcs/throttle-cmd-norm"]
-    alpha = fdm["aero/alpha-rad"]
-    pairs = {"elevator (rad)": (elevator, ours.inputs["elevator_joint"]),
-             "throttle": (throttle, ours.inputs["propeller"]),
-             "alpha (rad)": (alpha, ours.alpha_rad)}
+    pairs = {"elevator (rad)": (elevator, ours.joint_positions["elevator_joint"]),  # the surface
+             "throttle": (fdm["fcs/throttle-cmd-norm"], ours.inputs["propeller"]),
+             "alpha (rad)": (fdm["aero/alpha-rad"], ours.alpha_rad)}
     for name, (theirs, mine) in pairs.items():
-        print(f"trim {name}: JSBSim {theirs:.5f}, WingStudio {mine:.5f} "
+        print(f"trim at {V_mps} m/s {name}: JSBSim {theirs:.6f}, WingStudio {mine:.6f} "
               f"({100 * (theirs - mine) / mine:+.2f} %)")
-        assert abs(theirs - mine) <= 0.05 * abs(mine)
+    for name, (theirs, mine) in pairs.items():
+        floor = ELEVATOR_NEAR_ZERO_RAD if name.startswith("elevator") else 0.0
+        assert abs(theirs - mine) <= max(0.05 * abs(mine), floor), name
+    assert abs(pairs["elevator (rad)"][1]) > (0.01 if V_mps != 11.0 else 0.0)  # it moved
 
 
 def test_elevator_doublet_matches_wingstudio_pitch_and_speed(exported) -> None:
@@ -73,7 +82,7 @@ def test_elevator_doublet_matches_wingstudio_pitch_and_speed(exported) -> None:
     # WingStudio: planar, from its trim; its servos hold every surface within 0.06° of its
     # command (the hinge moments are small), which is the locked surface JSBSim's tables assume.
     # (A stiffer servo is slower here: DART's effort cap then limits how far it moves per step.)
-    sim = Simulation(doc, planar=True)
+    sim = aircraft_simulation(doc, planar=True)
     point = trim(sim, speed_mps=11.0, gamma_rad=0.0)
     u0 = np.array([point.inputs.get(n, 0.0) for n in sim.input_names])
     sim.reset(point.state)

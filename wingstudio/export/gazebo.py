@@ -351,21 +351,20 @@ def fit_advanced(doc: Document) -> AdvancedFit:
     locked where they sit at the trim): CL0, CLa, Cem0, Cema least squares over α ±10°; CD0 and e
     from CD = CD0 + CL²/(π·AR·e) there; β, rate and control derivatives by central differences at
     the trim α."""
-    from wingstudio.dynamics import Simulation
-    from wingstudio.flight import TrimError, trim
+    from wingstudio.flight import TrimError, aircraft_simulation, trim
 
     from .jsbsim import AircraftCoefficients, references
 
     model = doc.simulation_view()
     S, b, c, V = references(model)
-    coeffs = AircraftCoefficients(doc, V, S, b, c)
     try:
-        point = trim(Simulation(doc, planar=True))
+        point = trim(aircraft_simulation(doc, planar=True))
         alpha_ref, locked = point.alpha_rad, dict(point.joint_positions)
     except TrimError:
         alpha_ref, locked = 0.0, {}
+    coeffs = AircraftCoefficients(doc, V, S, b, c, locked)
     alpha = np.radians(np.arange(-ADVANCED_FIT_DEG, ADVANCED_FIT_DEG + 1e-9, 0.5))
-    table = coeffs.static_table(alpha, locked)
+    table = coeffs.table(alpha)
     A = np.column_stack([np.ones_like(alpha), alpha])
     CL0, CLa = np.linalg.lstsq(A, table[:, 0], rcond=None)[0]
     Cem0, Cema = np.linalg.lstsq(A, table[:, 4], rcond=None)[0]

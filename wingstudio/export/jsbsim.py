@@ -11,16 +11,18 @@ What is written under ``out_dir``::
     engine/direct.xml               its thruster (JSBSim's "direct" type)
     scripts/NAME_doublet.xml        trim at the nominal speed, then a 2° elevator doublet
 
-Aerodynamics: the aircraft is taken rigid with every joint locked where it sits at the WingStudio
-trim (its servo's flex under the hinge moment included; zero without a trim). Its forces and
-moments about the centre of mass are evaluated with WingStudio's element loads
-(:class:`wingstudio.export.loads.ElementLoads`) over α and the pitch surface's deflection, and
-written as non-dimensional tables (ρ = 1.204 kg/m³, the tables' density, S, b, c the main wing's):
-CL, CD, Cm (α × elevator), CY, Cl, Cn (α, zero at β = 0), and derivatives at the reference α (the
-WingStudio trim's, or 0): the β derivatives, the rate derivatives (CL_q, CD_q, Cm_q, CY/Cl/Cn per p̂ and
-r̂, with p̂ = p·b/2V, q̂ = q·c/2V, r̂ = r·b/2V) and each other joint's control derivatives, from central
-differences of the same loads about that trim (its α, every joint at its trim command): a
-linearisation there.
+Aerodynamics: the aircraft WingStudio's simulator flies (:func:`wingstudio.flight.aircraft_simulation`:
+the configuration analysis's tables, downwash at the tails, spanwise loading on the strips, control
+derivatives), taken rigid with every joint locked where it sits at the WingStudio trim of that same
+simulator (its servo's flex under the hinge moment included; zero without a trim). Its forces and
+moments about the centre of mass of the locked aircraft are read with ``Simulation.element_loads``
+(:class:`AircraftCoefficients`) over α and the pitch surface's deflection, and written as
+non-dimensional tables (ρ = 1.204 kg/m³, the tables' density, S, b, c the main wing's): CL, CD, Cm
+(α × elevator), CY, Cl, Cn (α, zero at β = 0), with ``alphalimits`` at the aircraft's stall; as
+tables over α, the β derivatives, the rate derivatives (CL_q, CD_q, Cm_q, CY/Cl/Cn per p̂ and r̂,
+with p̂ = p·b/2V, q̂ = q·c/2V, r̂ = r·b/2V) and the downwash's lag (CL, CD, Cm per α̇ĉ = α̇·c/2V),
+and each other joint's control derivatives at the reference α (the trim's, or 0), from central
+differences of the same loads about that trim: a linearisation there.
 
 Signs are JSBSim's: body axes x forward, y right, z down; structural frame x aft, y right, z up
 (metres here); ``fcs/elevator-pos-rad`` positive trailing edge down, i.e. the *negative* of the
@@ -47,7 +49,6 @@ from wingstudio.model.sim import SimModel, SimThruster
 from wingstudio.model.views import Propellor
 
 from .common import ExportError, output_folder
-from .loads import ElementLoads
 
 if TYPE_CHECKING:
     from wingstudio.flight.mass import MassProperties
@@ -77,52 +78,49 @@ class JSBSimExport:
 
 
 class AircraftCoefficients:
-    """Whole-aircraft coefficients of a rigid aircraft (joints locked), about its centre of mass.
+    """Whole-aircraft coefficients of the aircraft WingStudio's simulator flies, joints locked.
+
+    The loads are the simulator's own: :func:`wingstudio.flight.aircraft_simulation` (3-D), its
+    configuration analysis with the configured tables, the downwash at each tail, the spanwise
+    loading on the strips and the control derivatives, read with ``Simulation.element_loads`` at
+    a state with the root at the world origin, level, every joint still at ``joints`` (rad): the
+    surfaces locked there. The downwash is the steady one (a state just set has no α history);
+    its transport lag is the α̇ derivative (:meth:`downwash_sensitivity`).
 
     ``coefficients(alpha, beta, p, q, r, joints)`` returns (CL, CD, CY, Cl, Cm, Cn) in JSBSim's
-    axes: α, β (rad) of the relative wind, body rates p, q, r (rad/s, x forward, y right, z down),
-    at airspeed ``V_mps``, with joint positions ``joints`` (rad, WingStudio's sign).
+    axes about the centre of mass of the locked aircraft: α, β (rad) of the relative wind, body
+    rates p, q, r (rad/s, x forward, y right, z down), at airspeed ``V_mps``, ``joints``
+    overriding the locked positions (WingStudio's sign).
     """
 
-    def __init__(self, doc: Document, V_mps: float, S_m2: float, b_m: float, c_m: float) -> None:
-        from wingstudio.dynamics import Simulation
-        from wingstudio.flight import mass_properties
+    def __init__(self, doc: Document, V_mps: float, S_m2: float, b_m: float, c_m: float,
+                 joints: Mapping[str, float] | None = None,
+                 downwash: Mapping[str, object] | None = None) -> None:
+        from wingstudio.flight import aircraft_simulation, mass_properties
 
-        self.sim = Simulation(doc)
-        loads = ElementLoads.from_model(self.sim.model, self.sim.tables)
-        self.loads = ElementLoads(self.sim.model, loads.surfaces, [])  # aerodynamics only
-        self.p_RoCm_R = mass_properties(doc).p_RoCm_R
+        self.doc = doc
+        self.sim = (aircraft_simulation(doc) if downwash is None
+                    else aircraft_simulation(doc, downwash=downwash))
+        self.joints = dict(joints or {})
+        self.p_RoCm_R = mass_properties(doc, self.joints).p_RoCm_R
         self.V_mps, self.S_m2, self.b_m, self.c_m = V_mps, S_m2, b_m, c_m
-        self._poses: dict[tuple[tuple[str, float], ...], dict[str, np.ndarray]] = {}
-
-    def _kinematics(self, v_Ro: np.ndarray, w_R: np.ndarray, joints: dict[str, float]
-                    ) -> tuple[dict[str, np.ndarray], dict[str, tuple[np.ndarray, np.ndarray]]]:
-        """Every body's pose and velocity, the root at the world origin, level: DART's forward
-        kinematics; without rotation every body moves with the root (the poses are cached)."""
-        sim = self.sim
-        key = tuple(sorted(joints.items()))
-        if not np.any(w_R) and key in self._poses:
-            X = self._poses[key]
-            return X, {b: (np.zeros(3), v_Ro) for b in X}
-        sim.set_state(sim.initial_state(v_WB_W_mps=v_Ro, w_WB_W_radps=w_R, joint_positions=joints))
-        X = sim.poses()
-        if not np.any(w_R):
-            self._poses[key] = X
-        return X, sim.velocities()
 
     def coefficients(self, alpha: float, beta: float = 0.0, p: float = 0.0, q: float = 0.0,
-                     r: float = 0.0, joints: dict[str, float] | None = None) -> np.ndarray:
-        V = self.V_mps
+                     r: float = 0.0, joints: Mapping[str, float] | None = None) -> np.ndarray:
+        sim, V = self.sim, self.V_mps
         v_b = V * np.array([math.cos(alpha) * math.cos(beta), math.sin(beta),
                             math.sin(alpha) * math.cos(beta)])
         flip = np.array([1.0, -1.0, -1.0])          # body (y right, z down) <-> root (y left, z up)
         w_R = flip * np.array([p, q, r])
-        v_Ro = flip * v_b - np.cross(w_R, self.p_RoCm_R)
-        X, V_WB = self._kinematics(v_Ro, w_R, joints or {})
+        v_Ro = flip * v_b - np.cross(w_R, self.p_RoCm_R)  # the centre of mass moves at v_b
+        sim.set_state(sim.initial_state(v_WB_W_mps=v_Ro, w_WB_W_radps=w_R,
+                                        joint_positions={**self.joints, **(joints or {})}))
         F_R, M_R = np.zeros(3), np.zeros(3)
-        for body, (F, M) in self.loads.body_wrenches_W(X, V_WB).items():
-            F_R += F
-            M_R += M + np.cross(X[body][:3, 3] - self.p_RoCm_R, F)
+        loads = sim.element_loads()
+        for name in sim.wing_names:                 # the aerodynamics only: no thrust
+            load = loads[name]
+            F_R += load.force_W
+            M_R += load.moment_W + np.cross(load.p_WE - self.p_RoCm_R, load.force_W)
         F_b, M_b = flip * F_R, flip * M_R
         ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
         x_w = np.array([ca * cb, sb, sa * cb])
@@ -132,30 +130,35 @@ class AircraftCoefficients:
         return np.array([-F_b @ z_w / qS, -F_b @ x_w / qS, F_b @ y_w / qS,
                          M_b[0] / (qS * self.b_m), M_b[1] / (qS * self.c_m), M_b[2] / (qS * self.b_m)])
 
+    def table(self, alpha_rad: np.ndarray, joints: Mapping[str, float] | None = None, **rates: float
+              ) -> np.ndarray:
+        """(len(alpha), 6) coefficients over α at β = 0 (``rates`` p, q, r as for
+        :meth:`coefficients`)."""
+        return np.array([self.coefficients(float(a), joints=joints, **rates)
+                         for a in np.ravel(alpha_rad)])
 
-    def static_table(self, alpha_rad: np.ndarray, joints: dict[str, float]) -> np.ndarray:
-        """(len(alpha), 6) coefficients at β = 0 and zero rates, vectorised over α: every body
-        moves with the root, so each surface sees the same flow, in one load evaluation."""
-        alpha = np.asarray(alpha_rad, float)
-        V = self.V_mps
-        v_R = V * np.stack([np.cos(alpha), np.zeros_like(alpha), -np.sin(alpha)], axis=-1)
-        X, _ = self._kinematics(v_R[0], np.zeros(3), joints)
-        F = np.zeros((alpha.size, 3))
-        M = np.zeros((alpha.size, 3))
-        for s in self.loads.surfaces:
-            X_WS = X[s.body] @ self.loads.surface_pose_B(s, None)
-            R = np.broadcast_to(X_WS[:3, :3], (alpha.size, 3, 3))
-            load = self.loads.surface_load(s.table, R, v_R)
-            F += load.force_F
-            M += load.moment_F + np.cross(X_WS[:3, 3] - self.p_RoCm_R, load.force_F)
-        flip = np.array([1.0, -1.0, -1.0])
-        F_b, M_b = F * flip, M * flip
-        ca, sa = np.cos(alpha), np.sin(alpha)
-        qS = 0.5 * RHO_KG_M3 * V * V * self.S_m2
-        lift = -(F_b[:, 0] * -sa + F_b[:, 2] * ca)
-        drag = -(F_b[:, 0] * ca + F_b[:, 2] * sa)
-        return np.stack([lift / qS, drag / qS, F_b[:, 1] / qS, M_b[:, 0] / (qS * self.b_m),
-                         M_b[:, 1] / (qS * self.c_m), M_b[:, 2] / (qS * self.b_m)], axis=-1)
+    def downwash_sensitivity(self, alpha_rad: np.ndarray, d_eps_rad: float = math.radians(0.5)
+                             ) -> np.ndarray:
+        """(len(alpha), 6): each coefficient's change per unit α̇ĉ = α̇·c/2V from the downwash's
+        transport lag, summed over every tail that feels one.
+
+        The tail feels ε = ε₀ + (dε/dα)·α_source(t − lag/V) ≈ ε₀ + (dε/dα)·(α − α̇·lag/V), so
+        ∂C/∂α̇ = −(dε/dα)·(lag/V)·∂C/∂ε and, per α̇ĉ, −2·(dε/dα)·(lag/c)·∂C/∂ε; ∂C/∂ε from the
+        simulator with that tail's ε₀ moved by ±``d_eps_rad``."""
+        from types import SimpleNamespace
+
+        out = np.zeros((np.size(alpha_rad), 6))
+        for name, d in self.sim.downwash.items():
+            shifted = []
+            for sign in (1.0, -1.0):
+                moved = SimpleNamespace(source=d.source, eps0_rad=d.eps0_rad + sign * d_eps_rad,
+                                        deps_dalpha=d.deps_dalpha, lag_m=d.lag_m)
+                other = AircraftCoefficients(self.doc, self.V_mps, self.S_m2, self.b_m, self.c_m,
+                                             self.joints, {**self.sim.downwash, name: moved})
+                shifted.append(other.table(alpha_rad))
+            dC_deps = (shifted[0] - shifted[1]) / (2 * d_eps_rad)
+            out += -2.0 * d.deps_dalpha * d.lag_m / self.c_m * dC_deps
+        return out
 
 
 def references(model: SimModel) -> tuple[float, float, float, float]:
@@ -230,15 +233,13 @@ def _function(axis: etree._Element, name: str, description: str, factors: Sequen
 
 def export_jsbsim(doc: Document, out_dir: str | Path, name: str | None = None) -> JSBSimExport:
     """Write the JSBSim aircraft folder, engines and script under ``out_dir``."""
-    from wingstudio.dynamics import Simulation
-    from wingstudio.flight import TrimError, mass_properties, trim
+    from wingstudio.flight import TrimError, aircraft_simulation, mass_properties, trim
     from wingstudio.flight.trim import pitch_inputs
 
     model = doc.simulation_view()
     _check(doc, model)
     S, b, c, V = references(model)
-    coeffs = AircraftCoefficients(doc, V, S, b, c)
-    planar = Simulation(doc, planar=True)
+    planar = aircraft_simulation(doc, planar=True)
     pitch = pitch_inputs(planar)
     pitch_joint = next((ch.target for ch in model.inputs if ch.name in pitch and ch.kind == "joint"),
                        None)
@@ -247,6 +248,7 @@ def export_jsbsim(doc: Document, out_dir: str | Path, name: str | None = None) -
         alpha_ref, joints_ref = point.alpha_rad, dict(point.joint_positions)
     except TrimError:
         alpha_ref, joints_ref = 0.0, {}
+    coeffs = AircraftCoefficients(doc, V, S, b, c, joints_ref)
     aircraft = name or model.name
     out = output_folder(out_dir)
     folder = out / "aircraft" / aircraft
@@ -262,7 +264,7 @@ def export_jsbsim(doc: Document, out_dir: str | Path, name: str | None = None) -
     _text(metrics, "wingarea", S, unit="M2")
     _text(metrics, "wingspan", b, unit="M")
     _text(metrics, "chord", c, unit="M")
-    props = mass_properties(doc)
+    props = mass_properties(doc, joints_ref)            # the locked aircraft's
     for label in ("AERORP", "EYEPOINT"):
         _location(metrics, props.p_RoCm_R, label)
     _location(metrics, np.zeros(3), "VRP")
@@ -404,9 +406,10 @@ def _aerodynamics(root: etree._Element, model: SimModel, coeffs: AircraftCoeffic
     alpha = np.radians(ALPHA_GRID_DEG)
     # JSBSim's elevator (trailing edge down positive) is minus the WingStudio joint angle
     de = np.linspace(-limits[1], -limits[0], ELEVATOR_COLUMNS) if pitch_joint else np.zeros(1)
-    locked = {j: v for j, v in joints_ref.items() if j != pitch_joint}
-    grid = np.stack([coeffs.static_table(alpha, {**locked, **({pitch_joint: -d} if pitch_joint else {})})
+    grid = np.stack([coeffs.table(alpha, {pitch_joint: -d} if pitch_joint else None)
                      for d in de], axis=1)               # (alpha, de, 6)
+    locked = int(np.argmin(np.abs(de + joints_ref.get(pitch_joint or "", 0.0))))
+    _alpha_limits(aero, alpha, grid[:, locked, 0])
     qS = ["aero/qbar-psf", "metrics/Sw-sqft"]
     lengths: dict[str, str | None] = {"LIFT": None, "DRAG": None, "SIDE": None, "ROLL": "metrics/bw-ft",
                "PITCH": "metrics/cbarw-ft", "YAW": "metrics/bw-ft"}
@@ -422,6 +425,17 @@ def _aerodynamics(root: etree._Element, model: SimModel, coeffs: AircraftCoeffic
         else:
             _table(product, alpha, "aero/alpha-rad", grid[:, 0, k])
     _derivatives(axes, coeffs, model, pitch_joint, alpha_ref, joints_ref, qS, lengths, names, short)
+
+
+def _alpha_limits(aero: etree._Element, alpha_rad: np.ndarray, CL: np.ndarray) -> None:
+    """JSBSim's ``alphalimits``: the α of the largest and the smallest CL within ±30° at the
+    locked elevator, the aircraft's stall; JSBSim's trim searches α between them (its default,
+    −5° to 20°, reaches past this stall, where its bracketing of ẇ fails)."""
+    inside = np.abs(alpha_rad) <= math.radians(30.0) + 1e-12
+    a, c = alpha_rad[inside], CL[inside]
+    limits = etree.SubElement(aero, "alphalimits", {"unit": "RAD"})
+    _text(limits, "min", float(a[np.argmin(c)]))
+    _text(limits, "max", float(a[np.argmax(c)]))
 
 
 def _factors(qS: list[str], length: str | None) -> list[str]:
@@ -456,6 +470,13 @@ def _derivatives(axes: Mapping[str, etree._Element], coeffs: AircraftCoefficient
             factors = _factors(qS, lengths[names[k]]) + extra
             product = _function(axes[names[k]], f"{short[k]}_{label}", f"d{short[k]}/d{label} "
                                 "over α, joints at their trim commands", factors)
+            _table(product, alpha, "aero/alpha-rad", derivative[:, k])
+    if coeffs.sim.downwash:                  # the downwash's transport lag: per α̇ĉ = α̇·c/2V
+        derivative = coeffs.downwash_sensitivity(alpha)
+        for k in (0, 1, 4):
+            factors = _factors(qS, lengths[names[k]]) + ["aero/alphadot-rad_sec", "aero/ci2vel"]
+            product = _function(axes[names[k]], f"{short[k]}_alphadot", f"d{short[k]}/d(α̇c/2V) "
+                                "over α: the downwash's lag behind the wing ahead", factors)
             _table(product, alpha, "aero/alpha-rad", derivative[:, k])
     for c in model.inputs:
         if c.kind != "joint" or c.target == pitch_joint:
