@@ -7,16 +7,16 @@ import math
 import numpy as np
 
 from wingstudio.dynamics import Simulation
-from wingstudio.flight import trim
+from wingstudio.flight import aircraft_simulation, trim
 from wingstudio.model import Document, Origin, Wing
 
 
 def trimmed_start(doc: Document, nose_up_rad: float = math.radians(4.0),
                   roll_rad: float = math.radians(3.0)) -> tuple[np.ndarray, np.ndarray, dict, dict]:
-    """The planar trim at the nominal speed, disturbed (the nose ``nose_up_rad`` above its trim
+    """The planar trim (of the aircraft the simulator flies) at the nominal speed, disturbed (the nose ``nose_up_rad`` above its trim
     pitch, banked by ``roll_rad``) so a flight from it is a real response, as a 3-D start: root
     pose, velocity, inputs and the joints' trimmed positions (so no servo starts with a swing)."""
-    point = trim(Simulation(doc, planar=True))
+    point = trim(aircraft_simulation(doc, planar=True))
     sim = Simulation(doc)
     v0 = point.speed_mps * np.array([math.cos(point.gamma_rad), 0.0, math.sin(point.gamma_rad)])
     state = sim.initial_state(v_WB_W_mps=v0,

@@ -16,6 +16,7 @@ from wingstudio.dynamics import Simulation
 from wingstudio.export.common import ExportError
 from wingstudio.export.mujoco import export_mujoco
 from wingstudio.export.mujoco_aero import MujocoAero, set_root_state
+from wingstudio.flight import aircraft_simulation
 from wingstudio.model import Document
 from wingstudio.model.views import matrix_rpy
 
@@ -69,11 +70,11 @@ def test_glide_agrees_with_dart_within_one_percent_of_distance(tmp_path: Path) -
     doc = Document.load(SAMPLE_GLIDER)
     m, d = compiled(doc, tmp_path / "out")
     X0, v0, inputs, joints = trimmed_start(doc)
-    sim = Simulation(doc)   # the simulator's own 1 ms step
+    sim = aircraft_simulation(doc)   # the aircraft the simulator flies, at its own 1 ms step
     sim.reset(sim.initial_state(v_WB_W_mps=v0, rpy_rad=matrix_rpy(X0[:3, :3]), joint_positions=joints))
     u = np.array([inputs.get(n, 0.0) for n in sim.input_names])
     sim.run(3.0, u)
-    aero = MujocoAero(m, doc, tables=sim.tables)
+    aero = MujocoAero(m, doc)        # the same simulation's element loads at MuJoCo's state
     set_root_state(m, d, X0, [0.0, 0.0, 0.0], v0, joints)
     aero.set_input(d, u)
     with aero.installed():
@@ -106,12 +107,12 @@ def test_powered_plane_agrees_with_dart(tmp_path: Path) -> None:
     doc = Document.load(SAMPLE_PLANE)
     m, d = compiled(doc, tmp_path / "out")
     X0, v0, inputs, joints = trimmed_start(doc)
-    sim = Simulation(doc)
+    sim = aircraft_simulation(doc)
     sim.reset(sim.initial_state(v_WB_W_mps=v0, rpy_rad=matrix_rpy(X0[:3, :3]), joint_positions=joints))
     u = np.array([inputs.get(n, 0.0) for n in sim.input_names])
     u[sim.input_names.index("propeller")] = 1.0          # full thrust
     sim.run(1.0, u)
-    aero = MujocoAero(m, doc, tables=sim.tables)
+    aero = MujocoAero(m, doc)
     set_root_state(m, d, X0, [0.0, 0.0, 0.0], v0, joints)
     aero.set_input(d, u)
     with aero.installed():
@@ -126,11 +127,10 @@ def test_powered_plane_agrees_with_dart(tmp_path: Path) -> None:
 def test_a_flap_deflection_input_flies_as_in_dart(tmp_path: Path) -> None:
     doc = glider_with_flap(SAMPLE_GLIDER)
     m, d = compiled(doc, tmp_path / "out")
-    # the exporters carry the single-point model (one strip, Drake's form)
-    sim = Simulation(doc, strips=1, passive=False)
+    sim = aircraft_simulation(doc)
     v0 = np.array([7.0, 0.0, -0.5])
     sim.reset(sim.initial_state(v_WB_W_mps=v0))
-    aero = MujocoAero(m, doc, tables=sim.tables)
+    aero = MujocoAero(m, doc)
     positions = []
     for flap in (0.3, 0.0):
         u = np.zeros(len(sim.input_names))

@@ -740,8 +740,10 @@ class Simulation:
         self.set_state(saved)
         return state
 
-    def set_state(self, state: State) -> None:
-        """Put the skeleton in ``state`` (time included); the input is unchanged."""
+    def set_state(self, state: State, keep_history: bool = False) -> None:
+        """Put the skeleton in ``state`` (time included); the input is unchanged. ``keep_history``:
+        the state continues the flight (another engine's next step), so the downwash keeps its α
+        history (its transport lag); otherwise it starts afresh (steady downwash)."""
         q = np.asarray(state.q, float)
         v = np.asarray(state.v, float)
         if q.shape != (self._skel.getNumDofs(),) or v.shape != q.shape:
@@ -752,7 +754,7 @@ class Simulation:
         self._skel.setVelocities(v)
         self._world.setTime(float(state.t_s))
         self._loads_valid = False
-        if getattr(self, "_alpha_history", None):
+        if getattr(self, "_alpha_history", None) and not keep_history:
             self._alpha_history.clear()
 
     def reset(self, state: State | None = None) -> None:

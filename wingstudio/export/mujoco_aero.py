@@ -1,11 +1,16 @@
 """WingStudio's element loads in MuJoCo: a control callback that writes ``xfrc_applied`` each step.
 
 MuJoCo applies ``data.xfrc_applied[b] = (force, torque)`` in world coordinates at body b's centre
-of mass (``data.xipos``). The callback evaluates every wing, control-surface panel and thruster
-with WingStudio's own load formula (through :class:`wingstudio.export.loads.ElementLoads`) at the
-current state, sums them per body about the body origin (``data.xpos``), and moves the moment to
-the centre of mass. Body velocities come from ``mj_objectVelocity`` on the body frame
-(``mjOBJ_XBODY``, world orientation): angular velocity and the velocity of the body origin.
+of mass (``data.xipos``). The callback puts a WingStudio :class:`~wingstudio.dynamics.Simulation`
+of the same model (by default :func:`wingstudio.flight.aircraft_simulation`, the aircraft the
+simulator flies: configured tables, spanwise strips and loading, downwash at the tails, control
+derivatives) in MuJoCo's current state (root pose and spatial velocity, every joint's position and
+rate), reads its element loads (``Simulation.element_loads``: each wing's strips and panel summed
+at the wing origin, each thruster's force and moment, in world) and adds each to its body, moved
+to the body's centre of mass. So MuJoCo flies WingStudio's own load path, not a copy of it.
+
+The states follow MuJoCo's time (``set_state(..., keep_history=True)``), so the downwash at a
+tail keeps its transport lag behind the wing ahead, as in DART.
 
 Example::
 
@@ -24,7 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -32,7 +37,10 @@ import numpy as np
 from wingstudio.model.sim import SimModel
 
 from .common import ExportError
-from .loads import ElementLoads, _cross
+from .loads import _cross
+
+if TYPE_CHECKING:
+    from wingstudio.dynamics import Simulation
 
 __all__ = ["MujocoAero", "set_root_state"]
 
@@ -44,18 +52,26 @@ class MujocoAero:
         mj_model: the compiled ``MjModel`` of the MJCF :func:`~wingstudio.export.mujoco.export_mujoco`
             wrote.
         model: the ``Document`` (or its ``SimModel``) it was exported from.
-        tables: coefficient tables by wing name, as for ``Simulation(tables=...)``; missing ones are
-            built as the DART simulator builds them.
-        wind_W_mps: constant wind, the velocity of the air in world.
+        simulation: the WingStudio simulation whose element loads are applied (3-D, of the same
+            model); by default ``aircraft_simulation(model, wind_W_mps=wind_W_mps)``. Its own
+            stepping is never used: only its load evaluation at MuJoCo's state.
+        wind_W_mps: constant wind, the velocity of the air in world (for the default simulation).
+        hold_s: the loads are evaluated at most this often and held in between, as DART holds
+            them over its step; by default the simulation's own step ``dt_s`` (1 ms), so MuJoCo
+            at a finer step sees the loads DART sees. 0: every MuJoCo step.
     """
 
-    def __init__(self, mj_model: mujoco.MjModel, model: Any, tables: Mapping[str, object] | None = None,
-                 table_options: Mapping[str, Any] | None = None,
-                 wind_W_mps: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+    def __init__(self, mj_model: mujoco.MjModel, model: Any, simulation: Simulation | None = None,
+                 wind_W_mps: Sequence[float] = (0.0, 0.0, 0.0), hold_s: float | None = None) -> None:
+        from wingstudio.flight import aircraft_simulation
+
         sim_model: SimModel = model if isinstance(model, SimModel) else model.simulation_view()
-        self.loads = ElementLoads.from_model(sim_model, tables, table_options)
-        self.wind_W_mps = np.asarray(wind_W_mps, float)
-        self.u = np.zeros(len(sim_model.inputs))
+        self.sim = simulation or aircraft_simulation(sim_model, wind_W_mps=tuple(wind_W_mps))
+        if self.sim.planar or sim_model.fixed_base:
+            raise ExportError("MujocoAero needs a free-flying 3-D simulation: build it with "
+                              "planar=False")
+        self.input_names = list(self.sim.input_names)
+        self.u = np.zeros(len(self.input_names))
         self._ids: dict[str, int] = {}
         for body in sim_model.bodies:
             i = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, body.name)
@@ -63,6 +79,16 @@ class MujocoAero:
                 raise ExportError(f"the MuJoCo model has no body '{body.name}': export it again "
                                   "from this document")
             self._ids[body.name] = i
+        self._element_body = {w.element.name: w.body for w in sim_model.wings}
+        self._element_body |= {t.element.name: t.body for t in sim_model.thrusters}
+        self._joints: list[tuple[str, int, int]] = []   # (name, qpos address, dof address)
+        for j in sim_model.joints:
+            k = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, j.name)
+            if k < 0:
+                raise ExportError(f"the MuJoCo model has no joint '{j.name}'")
+            self._joints.append((j.name, int(mj_model.jnt_qposadr[k]), int(mj_model.jnt_dofadr[k])))
+        self._index = {n: self.sim.position_names.index(n) for n, _, _ in self._joints}
+        self._root = self._ids[sim_model.root]
         self._actuator = {}
         for k, c in enumerate(sim_model.inputs):
             if c.kind == "joint":
@@ -71,44 +97,74 @@ class MujocoAero:
                     raise ExportError(f"the MuJoCo model has no actuator '{c.name}'")
                 self._actuator[k] = a
         self._velocity = np.zeros(6)
+        self._rotvec = np.zeros(3)
+        self.hold_s = self.sim.dt_s if hold_s is None else float(hold_s)
+        self._evaluated_s: float | None = None
 
     def set_input(self, data: mujoco.MjData, u: Sequence[float] | Mapping[str, float] | np.ndarray
                   ) -> None:
         """Set the input vector (``model.inputs`` order, or ``{name: value}``): servo commands go
-        to ``data.ctrl``; thrust and control-surface deflections are kept for the callback."""
+        to ``data.ctrl``; thrust and control-surface deflections go to the simulation's loads."""
         if isinstance(u, Mapping):
             for name, value in u.items():
-                if name not in self.loads.input_names:
+                if name not in self.input_names:
                     raise ExportError(f"no input named '{name}'; the inputs are "
-                                      f"{', '.join(self.loads.input_names) or '(none)'}")
-                self.u[self.loads.input_names.index(name)] = float(value)
+                                      f"{', '.join(self.input_names) or '(none)'}")
+                self.u[self.input_names.index(name)] = float(value)
         else:
             self.u = np.asarray(u, float).reshape(-1).copy()
         for k, a in self._actuator.items():
             data.ctrl[a] = self.u[k]
+        self.sim.set_input(self.u)
+
+    def _set_simulation_state(self, mj_model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """The simulation at MuJoCo's state, continuing its flight (the downwash keeps its α
+        history): ``State`` in ``Simulation.position_names`` order, the root's rotation vector of
+        ``R_WB`` and ``p_WB``, its angular velocity and the velocity of its origin (world), every
+        joint's position and rate."""
+        from wingstudio.dynamics import State
+
+        i = self._root
+        mujoco.mj_objectVelocity(mj_model, data, mujoco.mjtObj.mjOBJ_XBODY, i, self._velocity, 0)
+        q = np.zeros(len(self.sim.position_names))
+        v = np.zeros(len(q))
+        mujoco.mju_quat2Vel(self._rotvec, data.xquat[i], 1.0)    # R_WB's rotation vector
+        q[:3] = self._rotvec
+        q[3:6] = data.xpos[i]
+        v[:6] = self._velocity
+        for n, qpos, dof in self._joints:
+            q[self._index[n]] = data.qpos[qpos]
+            v[self._index[n]] = data.qvel[dof]
+        self.sim.set_state(State(float(data.time), q, v), keep_history=True)
 
     def body_wrenches_W(self, mj_model: mujoco.MjModel, data: mujoco.MjData
                         ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """Each loaded body's ``(force_W, moment_W about its origin)`` at the data's state (its
-        kinematics and ``cvel`` must be current, as they are inside a control callback)."""
-        X_WB, V_WB = {}, {}
-        for name, i in self._ids.items():
-            X = np.eye(4)
-            X[:3, :3] = data.xmat[i].reshape(3, 3)
-            X[:3, 3] = data.xpos[i]
-            X_WB[name] = X
-            mujoco.mj_objectVelocity(mj_model, data, mujoco.mjtObj.mjOBJ_XBODY, i, self._velocity, 0)
-            V_WB[name] = (self._velocity[:3].copy(), self._velocity[3:].copy())
-        return self.loads.body_wrenches_W(X_WB, V_WB, self.u, self.wind_W_mps)
+        """Each loaded body's ``(force_W, moment_W about its centre of mass)`` at the data's state
+        (its kinematics and velocities must be current, as they are inside a control callback)."""
+        self._set_simulation_state(mj_model, data)
+        out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        for name, load in self.sim.element_loads().items():
+            body = self._element_body[name]
+            p_WBcm = data.xipos[self._ids[body]]
+            F, M = out.get(body, (np.zeros(3), np.zeros(3)))
+            out[body] = (F + load.force_W,
+                         M + load.moment_W + _cross(load.p_WE - p_WBcm, load.force_W))
+        return out
 
     def __call__(self, mj_model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        """The control callback: write every loaded body's load into ``data.xfrc_applied``."""
+        """The control callback: write every loaded body's load into ``data.xfrc_applied``, anew
+        once ``hold_s`` has passed since the last evaluation (or MuJoCo's time went back), the
+        last loads held in between."""
+        t = float(data.time)
+        last = self._evaluated_s
+        if last is not None and last <= t < last + self.hold_s - 1e-9:
+            return
+        self._evaluated_s = t
         data.xfrc_applied[:] = 0.0
-        for name, (F_W, M_Bo_W) in self.body_wrenches_W(mj_model, data).items():
+        for name, (F_W, M_Bcm_W) in self.body_wrenches_W(mj_model, data).items():
             i = self._ids[name]
-            p_BoBcm_W = data.xipos[i] - data.xpos[i]
             data.xfrc_applied[i, :3] = F_W
-            data.xfrc_applied[i, 3:] = M_Bo_W - _cross(p_BoBcm_W, F_W)
+            data.xfrc_applied[i, 3:] = M_Bcm_W
 
     @contextmanager
     def installed(self) -> Iterator[MujocoAero]:
