@@ -17,33 +17,80 @@ from pydrake.multibody.tree import BodyIndex
 from wingstudio.dynamics import Simulation
 from wingstudio.export.drake import TabulatedWing, build_diagram
 from wingstudio.export.loads import ElementLoads
+from wingstudio.flight import aircraft_setup, aircraft_simulation
 from wingstudio.model import Document
 from wingstudio.model.views import matrix_rpy
 
 RHO = 1.204
 
 
+def dart_glide(doc: Document, X0: np.ndarray, v0: np.ndarray, u: dict, joints: dict,
+               duration_s: float, **options) -> tuple[np.ndarray, float]:
+    """DART's flight of the aircraft the simulator flies (``aircraft_simulation(doc, **options)``):
+    the root's final position and URDF pitch."""
+    sim = aircraft_simulation(doc, **options)
+    sim.reset(sim.initial_state(v_WB_W_mps=v0, rpy_rad=matrix_rpy(X0[:3, :3]), joint_positions=joints))
+    sim.run(duration_s, np.array([u.get(n, 0.0) for n in sim.input_names]))
+    return sim.root_pose()[:3, 3], sim.root_rpy_rad()[1]
+
+
+def as_drake_flies_it(doc: Document) -> dict:
+    """The options that make DART fly what the Drake export carries: one point per wing in the
+    single-point form, the downwash steady (no transport lag)."""
+    from types import SimpleNamespace
+
+    config, _ = aircraft_setup(doc)
+    steady = {k: SimpleNamespace(source=d.source, eps0_rad=d.eps0_rad, deps_dalpha=d.deps_dalpha,
+                                 lag_m=0.0) for k, d in config.downwash.items()}
+    return {"strips": 1, "passive": False, "downwash": steady}
+
+
 @pytest.mark.parametrize("urdf", [SAMPLE_GLIDER, GLIDER_URDF], ids=lambda p: p.stem)
 def test_glide_in_drake_agrees_with_dart(urdf: Path, tmp_path: Path) -> None:
     doc = Document.load(urdf)
     X0, v0, inputs, joints = trimmed_start(doc)
-    sim = Simulation(doc)
-    sim.reset(sim.initial_state(v_WB_W_mps=v0, rpy_rad=matrix_rpy(X0[:3, :3]), joint_positions=joints))
-    u = np.array([inputs.get(n, 0.0) for n in sim.input_names])
-    sim.run(3.0, u)
-    aircraft = build_diagram(doc, tmp_path / "out")   # tables built as the simulator builds them
+    u = np.array([inputs.get(c.name, 0.0) for c in doc.simulation_view().inputs])
+    aircraft = build_diagram(doc, tmp_path / "out")   # the configuration's tables and downwash
     X_drake = aircraft.fly(X0, np.zeros(3), v0, u, 3.0, joint_positions=joints)
+    gaps = {}
+    for label, options in (("the aircraft the simulator flies", {}),
+                           ("the same with one point per wing, steady downwash", as_drake_flies_it(doc))):
+        p_end, pitch = dart_glide(doc, X0, v0, inputs, joints, 3.0, **options)
+        travelled = np.linalg.norm(p_end - X0[:3, 3])
+        gap = np.linalg.norm(X_drake[:3, 3] - p_end) / travelled
+        pitch_gap = math.degrees(abs(matrix_rpy(X_drake[:3, :3])[1] - pitch))
+        gaps[label] = (gap, pitch_gap)
+        print(f"{urdf.stem}: DART ({label}) {travelled:.3f} m in 3 s, Drake − DART "
+              f"{100 * gap:.3g} % of it, pitch {pitch_gap:.3g} deg")
+        assert travelled > 15.0
+    print(f"  Drake Wing for {aircraft.drake_wings}, TabulatedWing for {aircraft.tabulated_wings}")
+    exact = gaps["the same with one point per wing, steady downwash"]
+    assert exact[0] < 0.02 and exact[1] < 1.0            # the export flies what it carries
+    if urdf == SAMPLE_GLIDER:                            # and, here, what the simulator flies
+        full = gaps["the aircraft the simulator flies"]
+        assert full[0] < 0.02 and full[1] < 1.0
+
+
+def test_drakes_own_wing_flies_a_flat_plate_glide_as_dart(tmp_path: Path) -> None:
+    """Drake's GliderBalanced with its own per-wing flat plates (``configured=False``): Drake's
+    ``Wing`` flies the main wing, against DART flying the same tables at one point per wing."""
+    doc = Document.load(GLIDER_URDF)
+    X0, v0, inputs, joints = trimmed_start(doc)
+    u = np.array([inputs.get(c.name, 0.0) for c in doc.simulation_view().inputs])
+    aircraft = build_diagram(doc, tmp_path / "out", configured=False)
+    assert aircraft.drake_wings == ["Wing_force"]
+    X_drake = aircraft.fly(X0, np.zeros(3), v0, u, 3.0, joint_positions=joints)
+    sim = Simulation(doc, strips=1, passive=False)
+    sim.reset(sim.initial_state(v_WB_W_mps=v0, rpy_rad=matrix_rpy(X0[:3, :3]), joint_positions=joints))
+    sim.run(3.0, u)
     travelled = np.linalg.norm(sim.root_pose()[:3, 3] - X0[:3, 3])
     gap = np.linalg.norm(X_drake[:3, 3] - sim.root_pose()[:3, 3])
     pitch_gap = math.degrees(abs(matrix_rpy(X_drake[:3, :3])[1] - sim.root_rpy_rad()[1]))
-    print(f"{urdf.stem}: {travelled:.3f} m in 3 s, Drake − DART {gap:.2e} m "
-          f"({100 * gap / travelled:.4f} %), pitch {pitch_gap:.2e} deg; Drake Wing for "
-          f"{aircraft.drake_wings}, TabulatedWing for {aircraft.tabulated_wings}")
+    print(f"GliderBalanced, per-wing tables, Drake's Wing: {travelled:.3f} m, Drake − DART "
+          f"{100 * gap / travelled:.3g} %, pitch {pitch_gap:.3g} deg")
     assert travelled > 15.0
     assert gap < 0.02 * travelled
     assert pitch_gap < 1.0
-    if urdf == GLIDER_URDF:
-        assert aircraft.drake_wings == ["Wing_force"]   # Drake's own flat plate flies the main wing
 
 
 def flat_plate(area_m2: float):
@@ -99,20 +146,20 @@ def test_tabulated_wing_with_flat_plate_tables_is_drakes_wing_at_1000_states() -
 def test_powered_plane_with_thrust_and_four_servos_agrees_with_dart(tmp_path: Path) -> None:
     doc = Document.load(SAMPLE_PLANE)
     X0, v0, inputs, joints = trimmed_start(doc)
-    sim = Simulation(doc)
-    sim.reset(sim.initial_state(v_WB_W_mps=v0, rpy_rad=matrix_rpy(X0[:3, :3]), joint_positions=joints))
-    u = np.array([inputs.get(n, 0.0) for n in sim.input_names])
-    u[sim.input_names.index("propeller")] = 1.0          # full thrust: the Thrusters system matters
-    sim.run(1.0, u)
-    aircraft = build_diagram(doc, tmp_path / "out", tables=sim.tables)
+    inputs = {**inputs, "propeller": 1.0}               # full thrust: the Thrusters system matters
+    u = np.array([inputs.get(c.name, 0.0) for c in doc.simulation_view().inputs])
+    aircraft = build_diagram(doc, tmp_path / "out")
     X_drake = aircraft.fly(X0, np.zeros(3), v0, u, 1.0, joint_positions=joints)
-    travelled = np.linalg.norm(sim.root_pose()[:3, 3] - X0[:3, 3])
-    gap = np.linalg.norm(X_drake[:3, 3] - sim.root_pose()[:3, 3])
-    pitch_gap = math.degrees(abs(matrix_rpy(X_drake[:3, :3])[1] - sim.root_rpy_rad()[1]))
-    print(f"plane, full thrust: {travelled:.3f} m in 1 s, Drake − DART {gap:.2e} m "
-          f"({100 * gap / travelled:.4f} %), pitch {pitch_gap:.2e} deg")
-    assert gap < 0.02 * travelled
-    assert pitch_gap < 1.0
+    for label, options in (("the aircraft the simulator flies", {}),
+                           ("one point per wing, steady downwash", as_drake_flies_it(doc))):
+        p_end, pitch = dart_glide(doc, X0, v0, inputs, joints, 1.0, **options)
+        travelled = np.linalg.norm(p_end - X0[:3, 3])
+        gap = np.linalg.norm(X_drake[:3, 3] - p_end)
+        pitch_gap = math.degrees(abs(matrix_rpy(X_drake[:3, :3])[1] - pitch))
+        print(f"plane, full thrust, DART ({label}): {travelled:.3f} m in 1 s, Drake − DART "
+              f"{gap:.2e} m ({100 * gap / travelled:.3g} %), pitch {pitch_gap:.3g} deg")
+        assert gap < 0.02 * travelled
+        assert pitch_gap < 1.0
 
 
 def test_refuses_a_mesh_collision_naming_it(tmp_path: Path) -> None:

@@ -56,8 +56,8 @@ from .loads import ElementLoads, LoadSurface, LoadThruster
 if TYPE_CHECKING:
     from wingstudio.dynamics import ServoConfig
 
-__all__ = ["DrakeAircraft", "TabulatedWing", "Thrusters", "build_diagram", "export_drake", "write_sdf",
-           "uses_drake_wing"]
+__all__ = ["DrakeAircraft", "SteadyDownwash", "TabulatedWing", "Thrusters", "build_diagram",
+           "export_drake", "write_sdf", "uses_drake_wing"]
 
 MESH_FORMATS = ("obj", "stl", "gltf", "vtk")
 """Mesh files the export copies for Drake's visuals (Drake's SDFormat reader takes them)."""
@@ -163,6 +163,18 @@ def _vector(port: InputPort, context: Context) -> np.ndarray:
     return cast(np.ndarray, port.Eval(context))  # a vector port
 
 
+@dataclass(frozen=True)
+class SteadyDownwash:
+    """The downwash a :class:`TabulatedWing` feels from a surface ahead, without its transport lag:
+    the flow at the wing turned by ε = ``eps0_rad + deps_dalpha · α_source``, α_source the
+    ``source`` surface's α at its origin now (on body ``source_body``, a ``BodyIndex``)."""
+
+    source: LoadSurface
+    source_body: Any
+    eps0_rad: float
+    deps_dalpha: float
+
+
 class TabulatedWing(LeafSystem):
     """One wing (and its control-surface panel) with WingStudio's tables, on a MultibodyPlant.
 
@@ -171,11 +183,16 @@ class TabulatedWing(LeafSystem):
     ``fluid_density`` (1, optional, default the tables' 1.204 kg/m³: the load scales with it),
     ``control_surface_deflection`` (1, rad, only for a ``wing_with_control_surface``); outputs
     ``spatial_force`` (one ``ExternallyAppliedSpatialForce`` at the wing origin, in world) and
-    ``aerodynamic_center`` (the wing origin in world).
+    ``aerodynamic_center`` (the wing origin in world). ``downwash``: the steady downwash of a
+    surface ahead (the configuration analysis's ε₀ and dε/dα), read from the same body inputs.
     """
 
-    def __init__(self, body_index: Any, surfaces: Sequence[LoadSurface], loads: ElementLoads) -> None:
+    def __init__(self, body_index: Any, surfaces: Sequence[LoadSurface], loads: ElementLoads,
+                 downwash: SteadyDownwash | None = None) -> None:
         super().__init__()
+        self._downwash = downwash
+        self._source_loads = (ElementLoads(loads.model, [downwash.source], [])
+                              if downwash is not None else None)
         self._body = int(body_index)
         self._body_index = body_index
         self._loads = ElementLoads(loads.model, surfaces, [])
@@ -202,7 +219,16 @@ class TabulatedWing(LeafSystem):
             k = cast(int, self._panel.input_index)  # a panel has its input
             u = np.zeros(k + 1)
             u[k] = _vector(self.get_input_port(4), context)[0]
-        p, f, m = self._surfaces_W(X_WB, V, u, np.asarray(wind_W, float))
+        eps = 0.0
+        if self._downwash is not None and self._source_loads is not None:
+            d, b = self._downwash, int(self._downwash.source_body)
+            X_src = cast(np.ndarray, _poses(self.get_input_port(0), context)[b].GetAsMatrix4())
+            V_src = _velocities(self.get_input_port(1), context)[b]
+            w_src, v_src = cast(np.ndarray, V_src.rotational()), cast(np.ndarray, V_src.translational())
+            alpha_src = self._source_loads.surface_alpha_rad(d.source, X_src, (w_src, v_src),
+                                                             np.asarray(wind_W, float))
+            eps = d.eps0_rad + d.deps_dalpha * alpha_src
+        p, f, m = self._surfaces_W(X_WB, V, u, np.asarray(wind_W, float), eps)
         p_WWo = X_WB[:3, :3] @ self._X_BW[:3, 3] + X_WB[:3, 3]
         force_W = f.sum(axis=0) * scale
         moment_W = (m.sum(axis=0) + np.cross(p - p_WWo, f).sum(axis=0)) * scale
@@ -212,11 +238,11 @@ class TabulatedWing(LeafSystem):
         out.F_Bq_W = SpatialForce(moment_W, force_W)
         output.set_value([out])
 
-    def _surfaces_W(self, X_WB: np.ndarray, V: Any, u: np.ndarray | None, wind_W: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _surfaces_W(self, X_WB: np.ndarray, V: Any, u: np.ndarray | None, wind_W: np.ndarray,
+                    downwash_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         body = self._loads.surfaces[0].body
         return self._loads.surface_wrenches_W({body: X_WB}, {body: (V.rotational(), V.translational())},
-                                              u, wind_W)
+                                              u, wind_W, downwash_rad)
 
     def _calc_center(self, context: Any, output: Any) -> None:
         X_WB = _poses(self.get_input_port(0), context)[self._body].GetAsMatrix4()
@@ -305,14 +331,25 @@ class DrakeAircraft:
 
 def build_diagram(doc: Document, out_dir: str | Path, tables: Mapping[str, object] | None = None,
                   time_step_s: float = 1e-3, servo: ServoConfig | None = None,
-                  drake_wing: bool = True) -> DrakeAircraft:
+                  drake_wing: bool = True, configured: bool = True) -> DrakeAircraft:
     """Write the SDFormat model into ``out_dir`` and assemble plant, wings, thrusters and servos.
 
     Servoed joints become PD-controlled joint actuators with the stiffness and damping of DART's
-    servo (Drake's discrete plant integrates them implicitly). Wings use Drake's ``Wing`` where it
-    is exact (see :func:`uses_drake_wing`; not for a wing whose table the caller gives, nor with
-    ``drake_wing=False``), else :class:`TabulatedWing`."""
+    servo (Drake's discrete plant integrates them implicitly). The wings' tables are, unless
+    ``tables`` gives them, the configuration analysis's (``configured``: the tables the simulator
+    flies, ``wingstudio.flight.aircraft_setup``: each wing's effective slope and aerodynamic
+    centre), flown by :class:`TabulatedWing` with the configuration's steady downwash at each
+    tail (:class:`SteadyDownwash`; its transport lag and the strips are not carried, see
+    docs/export-drake.md); ``configured=False`` takes each
+    wing's own table, as the simulator builds it alone, and then Drake's ``Wing`` flies a wing
+    where it is exact (see :func:`uses_drake_wing`; not with ``drake_wing=False``)."""
     model = doc.simulation_view()
+    downwash: Mapping[str, Any] = {}
+    if tables is None and configured and model.wings:
+        from wingstudio.flight import aircraft_setup
+
+        config, tables = aircraft_setup(doc)
+        downwash = config.downwash
     sdf = write_sdf(doc, out_dir)
     loads = ElementLoads.from_model(model, tables)
     gains = servo_gains(model, servo)
@@ -348,7 +385,12 @@ def build_diagram(doc: Document, out_dir: str | Path, tables: Mapping[str, objec
                                                            np.zeros(3)), RHO_KG_M3))  # type: ignore[arg-type]  # pydrake's stubs type arrays as ndarray[float64], which no array matches
             drake_wings.append(name)
         else:
-            system = builder.AddSystem(TabulatedWing(body_index, surfaces, loads))
+            d = downwash.get(name)
+            source = next((s for s in loads.surfaces if d is not None and s.key == d.source), None)
+            steady = None if d is None or source is None else SteadyDownwash(
+                source, plant.GetBodyByName(source.body).index(), float(d.eps0_rad),
+                float(d.deps_dalpha))
+            system = builder.AddSystem(TabulatedWing(body_index, surfaces, loads, steady))
             tabulated.append(name)
             panel = next((s for s in surfaces if s.panel is not None), None)
             if panel is not None:

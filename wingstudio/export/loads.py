@@ -20,6 +20,7 @@ Example::
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, cast
@@ -169,12 +170,22 @@ class ElementLoads:
         vec = np.zeros(len(lower)) if u is None else np.asarray(u, float).reshape(-1)
         return np.clip(vec, lower, upper)
 
+    def surface_alpha_rad(self, surface: LoadSurface, X_WB: np.ndarray,
+                          V_WB: tuple[np.ndarray, np.ndarray], wind_W: np.ndarray) -> float:
+        """α (rad) of one surface at its origin, its body at pose ``X_WB`` moving at ``V_WB``."""
+        X_WS = X_WB @ self.surface_pose_B(surface, None)
+        v_W = V_WB[1] + _cross(V_WB[0], X_WS[:3, 3] - X_WB[:3, 3]) - wind_W
+        return float(self.surface_load(surface.table, X_WS[:3, :3], v_W).alpha_rad)
+
     def surface_wrenches_W(self, X_WB: Mapping[str, np.ndarray],
                            V_WB: Mapping[str, tuple[np.ndarray, np.ndarray]],
-                           u: np.ndarray | None, wind_W: np.ndarray
+                           u: np.ndarray | None, wind_W: np.ndarray,
+                           downwash_rad: float = 0.0
                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(p_WSo, force_W at So, moment_W)``, each (n, 3), of every surface at its body's pose
-        ``X_WB`` and velocity ``V_WB``, in one vectorised evaluation of the load formula."""
+        ``X_WB`` and velocity ``V_WB``, in one vectorised evaluation of the load formula; a
+        ``downwash_rad`` ε turns the flow at every surface by ε in its x-z plane (its α lowered
+        by ε, lift and drag along the turned flow), as the simulator's strips take it."""
         n = len(self.surfaces)
         R_WS = np.empty((n, 3, 3))
         p_WSo = np.empty((n, 3))
@@ -186,6 +197,8 @@ class ElementLoads:
             R_WS[k] = X_WS[:3, :3]
             p_WSo[k] = X_WS[:3, 3]
             v_SoA_W[k] = v_W + _cross(w_W, p_WSo[k] - X[:3, 3]) - wind_W
+            if downwash_rad:
+                v_SoA_W[k] = R_WS[k] @ _turned(R_WS[k].T @ v_SoA_W[k], downwash_rad)
         load = self.surface_load(_Stacked([s.table for s in self.surfaces]), R_WS, v_SoA_W)
         return p_WSo, load.force_F, load.moment_F
 
@@ -224,6 +237,13 @@ class _Stacked:
         rows = np.array([np.ravel(t(a)) for t, a in zip(self.tables, np.asarray(alpha_rad),
                                                         strict=True)]).reshape(-1, 3)
         return rows[:, 0], rows[:, 1], rows[:, 2]
+
+
+def _turned(v_S: np.ndarray, eps_rad: float) -> np.ndarray:
+    """``v_S`` (a surface's velocity relative to the air, in its frame S) turned about ŷ_S so that
+    its α = atan2(−v_z, v_x) drops by ``eps_rad``; the spanwise part is kept."""
+    c, s = math.cos(eps_rad), math.sin(eps_rad)
+    return np.array([v_S[0] * c - v_S[2] * s, v_S[1], v_S[2] * c + v_S[0] * s])
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
