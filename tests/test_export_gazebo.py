@@ -12,8 +12,9 @@ from conftest import SAMPLE_GLIDER, SAMPLE_PLANE
 from lxml import etree
 
 from wingstudio.export.gazebo import export_gazebo, plugin_force
+from wingstudio.flight import aircraft_setup
 from wingstudio.model import Document
-from wingstudio.model.views import rpy_matrix
+from wingstudio.model.views import matrix_rpy, rpy_matrix
 
 
 @pytest.mark.parametrize("urdf", [SAMPLE_GLIDER, SAMPLE_PLANE], ids=lambda p: p.stem)
@@ -45,7 +46,10 @@ def test_plugin_equations_reproduce_the_fitted_table_at_the_fit_points(urdf: Pat
 
 
 def test_fit_error_is_printed_per_surface_and_plate_fits_are_poor_where_the_lines_are(tmp_path: Path) -> None:
-    _, fits, _ = export_gazebo(Document.load(SAMPLE_GLIDER), tmp_path / "out")
+    doc = Document.load(SAMPLE_GLIDER)
+    _, fits, _ = export_gazebo(doc, tmp_path / "out")
+    config, _ = aircraft_setup(doc)
+    pitch_urdf = {w.element.name: matrix_rpy(w.X_BW[:3, :3])[1] for w in doc.simulation_view().wings}
     for fit in fits:
         line = fit.error_line()
         assert line.startswith(fit.surface) and "CL RMS" in line and "CD RMS" in line
@@ -53,8 +57,16 @@ def test_fit_error_is_printed_per_surface_and_plate_fits_are_poor_where_the_line
         # the straight lines follow the thin-plate lift closely below the stall...
         inside = np.abs(fit.alpha_rad + fit.a0) < 0.5 * fit.alpha_stall
         assert np.abs(d[inside, 0]).max() < 0.1 * np.abs(fit.table[inside, 0]).max()
-        # ...and a symmetric plate's zero-lift angle is zero
-        assert abs(fit.a0) < 1e-6
+        # ...and a symmetric plate's zero-lift angle is zero alone, and behind the wing the α at
+        # which the downwash ε₀ + dε/dα·α_wing cancels it: α = ε₀ + dε/dα·(α + Δ), Δ the wing's α
+        # less the tail's (their incidences: a URDF pitch lowers α)
+        d = config.downwash.get(fit.surface)
+        expected = 0.0
+        if d is not None:
+            delta = pitch_urdf[fit.surface] - pitch_urdf[d.source]
+            expected = -(d.eps0_rad + d.deps_dalpha * delta) / (1.0 - d.deps_dalpha)
+        print(f"{fit.surface}: a0 {fit.a0:+.6f} rad, the downwash's {expected:+.6f} rad")
+        assert abs(fit.a0 - expected) < 1e-4
 
 
 def test_advanced_lift_drag_equations_reproduce_the_fitted_set_at_the_fit_points(tmp_path: Path) -> None:

@@ -28,6 +28,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from lxml import etree
@@ -213,6 +214,52 @@ def _plugin_xml(parent: etree._Element, fit: LiftDragFit) -> None:
         etree.SubElement(plugin, "control_joint_rad_to_cl").text = repr(fit.control_joint_rad_to_cl)
 
 
+def lift_drag_surfaces(doc: Document, tables: Mapping[str, object] | None = None
+                       ) -> list[LoadSurface]:
+    """Every surface with the table its LiftDrag block is fitted to: ``tables`` where given, else
+    the configuration's (``wingstudio.flight.aircraft_setup``, the tables the simulator flies),
+    a tail's with its steady downwash folded in. LiftDrag has no downwash input, so a tail's
+    table is taken at the α it feels when the whole rigid aircraft is at one flow angle:
+    C(α − ε₀ − dε/dα·(α + Δ)), Δ = α_source − α_tail at any flow (their incidence difference,
+    joints at 0); the lift then stays normal to the free stream instead of the turned flow."""
+    from dataclasses import replace
+
+    from wingstudio.flight import aircraft_setup, body_poses
+
+    model = doc.simulation_view()
+    if tables is not None or not model.wings:
+        return ElementLoads.from_model(model, tables).surfaces
+    config, configured = aircraft_setup(doc)
+    loads = ElementLoads.from_model(model, configured)
+    X = body_poses(model)
+    still = (np.zeros(3), np.array([1.0, 0.0, 0.0]))        # every body moving along +x of root
+
+    def alpha0(surface: LoadSurface) -> float:
+        return loads.surface_alpha_rad(surface, X[surface.body], still, np.zeros(3))
+
+    out = []
+    for s in loads.surfaces:
+        d = config.downwash.get(s.element)
+        source = next((t for t in loads.surfaces if d is not None and t.key == d.source), None)
+        if d is not None and source is not None:
+            s = replace(s, table=_Folded(s.table, float(d.eps0_rad), float(d.deps_dalpha),
+                                         alpha0(source) - alpha0(s)))
+        out.append(s)
+    return out
+
+
+class _Folded:
+    """A tail's table at the α it feels behind the wing ahead, steadily (see
+    :func:`lift_drag_surfaces`)."""
+
+    def __init__(self, table: Any, eps0_rad: float, deps_dalpha: float, delta_rad: float) -> None:
+        self.table, self.eps0, self.slope, self.delta = table, eps0_rad, deps_dalpha, delta_rad
+
+    def __call__(self, alpha_rad: Any) -> Any:
+        a = np.asarray(alpha_rad, float)
+        return self.table(a - self.eps0 - self.slope * (a + self.delta))
+
+
 def export_gazebo(doc: Document, out_dir: str | Path,
                   tables: Mapping[str, object] | None = None
                   ) -> tuple[Path, list[LiftDragFit], AdvancedFit]:
@@ -229,8 +276,7 @@ def export_gazebo(doc: Document, out_dir: str | Path,
             raise ExportError(f"{doc.file}: force_element '{w.element.name}': LiftDrag reads a "
                               "control surface's deflection from a joint, and this panel has none; "
                               "hinge the surface on a revolute joint instead")
-    loads = ElementLoads.from_model(model, tables)
-    fits = [fit_lift_drag(s, model) for s in loads.surfaces]
+    fits = [fit_lift_drag(s, model) for s in lift_drag_surfaces(doc, tables)]
     out = output_folder(out_dir)
     sdf = etree.Element("sdf", {"version": "1.9"})
     sdf.append(etree.Comment(f" LiftDrag blocks fitted by WingStudio; equations as in {GZ_SIM_SOURCE} "))
