@@ -17,7 +17,7 @@ from pydrake.multibody.tree import BodyIndex
 from wingstudio.dynamics import Simulation
 from wingstudio.export.drake import TabulatedWing, build_diagram
 from wingstudio.export.loads import ElementLoads
-from wingstudio.flight import aircraft_setup, aircraft_simulation
+from wingstudio.flight import aircraft_simulation
 from wingstudio.model import Document
 from wingstudio.model.views import matrix_rpy
 
@@ -36,13 +36,8 @@ def dart_glide(doc: Document, X0: np.ndarray, v0: np.ndarray, u: dict, joints: d
 
 def as_drake_flies_it(doc: Document) -> dict:
     """The options that make DART fly what the Drake export carries: one point per wing in the
-    single-point form, the downwash steady (no transport lag)."""
-    from types import SimpleNamespace
-
-    config, _ = aircraft_setup(doc)
-    steady = {k: SimpleNamespace(source=d.source, eps0_rad=d.eps0_rad, deps_dalpha=d.deps_dalpha,
-                                 lag_m=0.0) for k, d in config.downwash.items()}
-    return {"strips": 1, "passive": False, "downwash": steady}
+    single-point form (the configuration's tables and downwash, with its lag, as in DART)."""
+    return {"strips": 1, "passive": False}
 
 
 @pytest.mark.parametrize("urdf", [SAMPLE_GLIDER, GLIDER_URDF], ids=lambda p: p.stem)
@@ -54,7 +49,7 @@ def test_glide_in_drake_agrees_with_dart(urdf: Path, tmp_path: Path) -> None:
     X_drake = aircraft.fly(X0, np.zeros(3), v0, u, 3.0, joint_positions=joints)
     gaps = {}
     for label, options in (("the aircraft the simulator flies", {}),
-                           ("the same with one point per wing, steady downwash", as_drake_flies_it(doc))):
+                           ("the same with one point per wing", as_drake_flies_it(doc))):
         p_end, pitch = dart_glide(doc, X0, v0, inputs, joints, 3.0, **options)
         travelled = np.linalg.norm(p_end - X0[:3, 3])
         gap = np.linalg.norm(X_drake[:3, 3] - p_end) / travelled
@@ -64,7 +59,7 @@ def test_glide_in_drake_agrees_with_dart(urdf: Path, tmp_path: Path) -> None:
               f"{100 * gap:.3g} % of it, pitch {pitch_gap:.3g} deg")
         assert travelled > 15.0
     print(f"  Drake Wing for {aircraft.drake_wings}, TabulatedWing for {aircraft.tabulated_wings}")
-    exact = gaps["the same with one point per wing, steady downwash"]
+    exact = gaps["the same with one point per wing"]
     assert exact[0] < 0.02 and exact[1] < 1.0            # the export flies what it carries
     if urdf == SAMPLE_GLIDER:                            # and, here, what the simulator flies
         full = gaps["the aircraft the simulator flies"]
@@ -151,7 +146,7 @@ def test_powered_plane_with_thrust_and_four_servos_agrees_with_dart(tmp_path: Pa
     aircraft = build_diagram(doc, tmp_path / "out")
     X_drake = aircraft.fly(X0, np.zeros(3), v0, u, 1.0, joint_positions=joints)
     for label, options in (("the aircraft the simulator flies", {}),
-                           ("one point per wing, steady downwash", as_drake_flies_it(doc))):
+                           ("one point per wing", as_drake_flies_it(doc))):
         p_end, pitch = dart_glide(doc, X0, v0, inputs, joints, 1.0, **options)
         travelled = np.linalg.norm(p_end - X0[:3, 3])
         gap = np.linalg.norm(X_drake[:3, 3] - p_end)

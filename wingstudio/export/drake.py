@@ -42,7 +42,15 @@ from pydrake.multibody.plant import (
     Wing,
 )
 from pydrake.multibody.tree import PdControllerGains
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder, InputPort, LeafSystem, OutputPort
+from pydrake.systems.framework import (
+    Context,
+    Diagram,
+    DiagramBuilder,
+    EventStatus,
+    InputPort,
+    LeafSystem,
+    OutputPort,
+)
 from pydrake.systems.primitives import MatrixGain
 
 from wingstudio.aero import RHO_KG_M3
@@ -56,7 +64,7 @@ from .loads import ElementLoads, LoadSurface, LoadThruster
 if TYPE_CHECKING:
     from wingstudio.dynamics import ServoConfig
 
-__all__ = ["DrakeAircraft", "SteadyDownwash", "TabulatedWing", "Thrusters", "build_diagram",
+__all__ = ["DrakeAircraft", "TailDownwash", "TabulatedWing", "Thrusters", "build_diagram",
            "export_drake", "write_sdf", "uses_drake_wing"]
 
 MESH_FORMATS = ("obj", "stl", "gltf", "vtk")
@@ -164,15 +172,21 @@ def _vector(port: InputPort, context: Context) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class SteadyDownwash:
-    """The downwash a :class:`TabulatedWing` feels from a surface ahead, without its transport lag:
-    the flow at the wing turned by ε = ``eps0_rad + deps_dalpha · α_source``, α_source the
-    ``source`` surface's α at its origin now (on body ``source_body``, a ``BodyIndex``)."""
+class TailDownwash:
+    """The downwash a :class:`TabulatedWing` feels from a surface ahead, as the simulator applies
+    it: the flow at the wing turned by ε = ``eps0_rad + deps_dalpha · α_source(t − lag_m / V)``,
+    α_source the ``source`` surface's α at its origin (on body ``source_body``, a ``BodyIndex``),
+    V the wing's own airspeed. The past α_source is kept in the system's discrete state, sampled
+    every ``sample_s`` over the last ``history_s`` (older is taken as the oldest kept);
+    ``lag_m = 0`` is the steady downwash."""
 
     source: LoadSurface
     source_body: Any
     eps0_rad: float
     deps_dalpha: float
+    lag_m: float = 0.0
+    sample_s: float = 1e-3
+    history_s: float = 1.0
 
 
 class TabulatedWing(LeafSystem):
@@ -188,11 +202,16 @@ class TabulatedWing(LeafSystem):
     """
 
     def __init__(self, body_index: Any, surfaces: Sequence[LoadSurface], loads: ElementLoads,
-                 downwash: SteadyDownwash | None = None) -> None:
+                 downwash: TailDownwash | None = None) -> None:
         super().__init__()
         self._downwash = downwash
         self._source_loads = (ElementLoads(loads.model, [downwash.source], [])
                               if downwash is not None else None)
+        self._samples = 0
+        if downwash is not None and downwash.lag_m > 0:
+            self._samples = int(math.ceil(downwash.history_s / downwash.sample_s)) + 1
+            self.DeclareDiscreteState(np.full(2 * self._samples, np.nan))   # times, then α's
+            self.DeclarePeriodicDiscreteUpdateEvent(downwash.sample_s, 0.0, self._record)
         self._body = int(body_index)
         self._body_index = body_index
         self._loads = ElementLoads(loads.model, surfaces, [])
@@ -219,15 +238,7 @@ class TabulatedWing(LeafSystem):
             k = cast(int, self._panel.input_index)  # a panel has its input
             u = np.zeros(k + 1)
             u[k] = _vector(self.get_input_port(4), context)[0]
-        eps = 0.0
-        if self._downwash is not None and self._source_loads is not None:
-            d, b = self._downwash, int(self._downwash.source_body)
-            X_src = cast(np.ndarray, _poses(self.get_input_port(0), context)[b].GetAsMatrix4())
-            V_src = _velocities(self.get_input_port(1), context)[b]
-            w_src, v_src = cast(np.ndarray, V_src.rotational()), cast(np.ndarray, V_src.translational())
-            alpha_src = self._source_loads.surface_alpha_rad(d.source, X_src, (w_src, v_src),
-                                                             np.asarray(wind_W, float))
-            eps = d.eps0_rad + d.deps_dalpha * alpha_src
+        eps = 0.0 if self._downwash is None else self._epsilon(context, X_WB, V, wind_W)
         p, f, m = self._surfaces_W(X_WB, V, u, np.asarray(wind_W, float), eps)
         p_WWo = X_WB[:3, :3] @ self._X_BW[:3, 3] + X_WB[:3, 3]
         force_W = f.sum(axis=0) * scale
@@ -237,6 +248,51 @@ class TabulatedWing(LeafSystem):
         out.p_BoBq_B = self._X_BW[:3, 3]  # type: ignore[assignment]  # pydrake's stubs type arrays as ndarray[float64], which no array matches
         out.F_Bq_W = SpatialForce(moment_W, force_W)
         output.set_value([out])
+
+    def _alpha_source(self, context: Any, wind_W: np.ndarray) -> float:
+        """The source surface's α at its origin now."""
+        d, loads = cast(TailDownwash, self._downwash), cast(ElementLoads, self._source_loads)
+        b = int(d.source_body)
+        X_src = cast(np.ndarray, _poses(self.get_input_port(0), context)[b].GetAsMatrix4())
+        V_src = _velocities(self.get_input_port(1), context)[b]
+        w_src, v_src = cast(np.ndarray, V_src.rotational()), cast(np.ndarray, V_src.translational())
+        return loads.surface_flow(d.source, X_src, (w_src, v_src), np.asarray(wind_W, float))[0]
+
+    def _wind(self, context: Any) -> np.ndarray:
+        wind = self.get_input_port(2)
+        return np.asarray(_vector(wind, context), float) if wind.HasValue(context) else np.zeros(3)
+
+    def _record(self, context: Any, discrete_state: Any) -> EventStatus:
+        """Keep the source's α now, dropping the oldest sample."""
+        n = self._samples
+        x = np.array(context.get_discrete_state_vector().CopyToVector())
+        times, alphas = x[:n], x[n:]
+        t = context.get_time()
+        if np.isfinite(times[-1]) and times[-1] >= t:          # time went back: start afresh
+            times[:], alphas[:] = np.nan, np.nan
+        times = np.append(times[1:], t)
+        alphas = np.append(alphas[1:], self._alpha_source(context, self._wind(context)))
+        discrete_state.get_mutable_vector().SetFromVector(np.concatenate([times, alphas]))
+        return EventStatus.Succeeded()
+
+    def _epsilon(self, context: Any, X_WB: np.ndarray, V: Any, wind_W: np.ndarray) -> float:
+        """ε now: ε₀ + dε/dα·α_source(t − lag/V), α_source interpolated in the kept samples and
+        its value now (the simulator's downwash, :class:`TailDownwash`)."""
+        d = cast(TailDownwash, self._downwash)
+        alpha_now = self._alpha_source(context, np.asarray(wind_W, float))
+        if self._samples == 0:
+            return d.eps0_rad + d.deps_dalpha * alpha_now
+        x = np.asarray(context.get_discrete_state_vector().CopyToVector())
+        t = context.get_time()
+        times, alphas = x[:self._samples], x[self._samples:]
+        kept = np.isfinite(times) & (times < t)
+        times, alphas = np.append(times[kept], t), np.append(alphas[kept], alpha_now)
+        speed = self._loads.surface_flow(self._loads.surfaces[0], X_WB,
+                                         (cast(np.ndarray, V.rotational()),
+                                          cast(np.ndarray, V.translational())),
+                                         np.asarray(wind_W, float))[1]
+        delay = d.lag_m / speed if speed > 0 else 0.0
+        return d.eps0_rad + d.deps_dalpha * float(np.interp(t - delay, times, alphas))
 
     def _surfaces_W(self, X_WB: np.ndarray, V: Any, u: np.ndarray | None, wind_W: np.ndarray,
                     downwash_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -339,7 +395,7 @@ def build_diagram(doc: Document, out_dir: str | Path, tables: Mapping[str, objec
     ``tables`` gives them, the configuration analysis's (``configured``: the tables the simulator
     flies, ``wingstudio.flight.aircraft_setup``: each wing's effective slope and aerodynamic
     centre), flown by :class:`TabulatedWing` with the configuration's steady downwash at each
-    tail (:class:`SteadyDownwash`; its transport lag and the strips are not carried, see
+    tail (:class:`TailDownwash`; its transport lag and the strips are not carried, see
     docs/export-drake.md); ``configured=False`` takes each
     wing's own table, as the simulator builds it alone, and then Drake's ``Wing`` flies a wing
     where it is exact (see :func:`uses_drake_wing`; not with ``drake_wing=False``)."""
@@ -387,9 +443,9 @@ def build_diagram(doc: Document, out_dir: str | Path, tables: Mapping[str, objec
         else:
             d = downwash.get(name)
             source = next((s for s in loads.surfaces if d is not None and s.key == d.source), None)
-            steady = None if d is None or source is None else SteadyDownwash(
+            steady = None if d is None or source is None else TailDownwash(
                 source, plant.GetBodyByName(source.body).index(), float(d.eps0_rad),
-                float(d.deps_dalpha))
+                float(d.deps_dalpha), float(d.lag_m), time_step_s or 1e-3)
             system = builder.AddSystem(TabulatedWing(body_index, surfaces, loads, steady))
             tabulated.append(name)
             panel = next((s for s in surfaces if s.panel is not None), None)

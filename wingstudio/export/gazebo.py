@@ -235,7 +235,7 @@ def lift_drag_surfaces(doc: Document, tables: Mapping[str, object] | None = None
     still = (np.zeros(3), np.array([1.0, 0.0, 0.0]))        # every body moving along +x of root
 
     def alpha0(surface: LoadSurface) -> float:
-        return loads.surface_alpha_rad(surface, X[surface.body], still, np.zeros(3))
+        return loads.surface_flow(surface, X[surface.body], still, np.zeros(3))[0]
 
     out = []
     for s in loads.surfaces:

@@ -170,12 +170,14 @@ class ElementLoads:
         vec = np.zeros(len(lower)) if u is None else np.asarray(u, float).reshape(-1)
         return np.clip(vec, lower, upper)
 
-    def surface_alpha_rad(self, surface: LoadSurface, X_WB: np.ndarray,
-                          V_WB: tuple[np.ndarray, np.ndarray], wind_W: np.ndarray) -> float:
-        """α (rad) of one surface at its origin, its body at pose ``X_WB`` moving at ``V_WB``."""
+    def surface_flow(self, surface: LoadSurface, X_WB: np.ndarray,
+                     V_WB: tuple[np.ndarray, np.ndarray], wind_W: np.ndarray) -> tuple[float, float]:
+        """``(α rad, airspeed m/s)`` of one surface at its origin, its body at pose ``X_WB``
+        moving at ``V_WB``."""
         X_WS = X_WB @ self.surface_pose_B(surface, None)
         v_W = V_WB[1] + _cross(V_WB[0], X_WS[:3, 3] - X_WB[:3, 3]) - wind_W
-        return float(self.surface_load(surface.table, X_WS[:3, :3], v_W).alpha_rad)
+        load = self.surface_load(surface.table, X_WS[:3, :3], v_W)
+        return float(load.alpha_rad), float(load.airspeed_mps)
 
     def surface_wrenches_W(self, X_WB: Mapping[str, np.ndarray],
                            V_WB: Mapping[str, tuple[np.ndarray, np.ndarray]],
