@@ -210,7 +210,7 @@ class TabulatedWing(LeafSystem):
         self._samples = 0
         if downwash is not None and downwash.lag_m > 0:
             self._samples = int(math.ceil(downwash.history_s / downwash.sample_s)) + 1
-            self.DeclareDiscreteState(np.full(2 * self._samples, np.nan))   # times, then α's
+            self.DeclareDiscreteState(np.full(2 * self._samples, np.nan))  # type: ignore[arg-type]  # pydrake's stubs type arrays as ndarray[float64], which no array matches; times, then α's
             self.DeclarePeriodicDiscreteUpdateEvent(downwash.sample_s, 0.0, self._record)
         self._body = int(body_index)
         self._body_index = body_index
