@@ -2,7 +2,9 @@
 folder), MuJoCo (MJCF and an ``xfrc_applied`` callback) and Gazebo (LiftDrag plugin blocks).
 
 Beside ``flight``: reads model, aero, dynamics and flight. Every load applied in another engine is
-WingStudio's own, through :class:`wingstudio.export.loads.ElementLoads`. The engines are optional
+WingStudio's own, for the aircraft its simulator flies (``wingstudio.flight.aircraft_setup``): the
+simulator's ``Simulation.element_loads`` (MuJoCo, the JSBSim tables) or, one point per surface,
+:class:`wingstudio.export.loads.ElementLoads` (Drake, Gazebo). The engines are optional
 extras (``[drake]``, ``[jsbsim]``, ``[mujoco]``), imported only by the module that needs them.
 """
 
