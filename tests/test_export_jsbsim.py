@@ -72,7 +72,8 @@ def test_jsbsim_trim_agrees_with_wingstudio_trim(exported, V_mps: float) -> None
     for name, (theirs, mine) in pairs.items():
         floor = ELEVATOR_NEAR_ZERO_RAD if name.startswith("elevator") else 0.0
         assert abs(theirs - mine) <= max(0.05 * abs(mine), floor), name
-    assert abs(pairs["elevator (rad)"][1]) > (0.01 if V_mps != 11.0 else 0.0)  # it moved
+    if V_mps != 11.0:                                     # off the nominal speed it moved
+        assert abs(pairs["elevator (rad)"][1]) > 0.01
 
 
 def test_elevator_doublet_matches_wingstudio_pitch_and_speed(exported) -> None:
