@@ -3,8 +3,9 @@ folder), MuJoCo (MJCF and an ``xfrc_applied`` callback) and Gazebo (LiftDrag plu
 
 Beside ``flight``: reads model, aero, dynamics and flight. Every load applied in another engine is
 WingStudio's own, for the aircraft its simulator flies (``wingstudio.flight.aircraft_setup``): the
-simulator's ``Simulation.element_loads`` (MuJoCo, the JSBSim tables) or, one point per surface,
-:class:`wingstudio.export.loads.ElementLoads` (Drake, Gazebo). The engines are optional
+simulator's ``Simulation.element_loads`` (MuJoCo, the JSBSim tables) or
+:class:`wingstudio.export.loads.ElementLoads` (Drake, on the simulator's strips; Gazebo's fit, one
+point per surface). The engines are optional
 extras (``[drake]``, ``[jsbsim]``, ``[mujoco]``), imported only by the module that needs them.
 """
 

@@ -7,17 +7,20 @@ sphere collisions, the links' visuals), and supplies :class:`TabulatedWing`, a p
 ``LeafSystem`` with the ports of Drake's ``Wing`` (``body_poses``, ``body_spatial_velocities``,
 ``wind_velocity_at_aerodynamic_center``, ``fluid_density`` in; ``spatial_force``,
 ``aerodynamic_center`` out) plus a ``control_surface_deflection`` input for a
-``wing_with_control_surface``, evaluating WingStudio's tables with WingStudio's load formula.
-:func:`build_diagram` assembles plant, wings, thrusters and servos into one ``Diagram``.
+``wing_with_control_surface``, evaluating WingStudio's tables with WingStudio's load formula on
+the simulator's own spanwise strips (each strip's flow from its centre's velocity, body rotation
+included; its share of the span loading; the passive centre-of-pressure form with its pitch
+damping). :func:`build_diagram` assembles plant, wings, thrusters and servos into one ``Diagram``.
 
 Frames and signs are aero-model.md's: world z up, wing frame at the quarter chord, x forward, y
 left, z up; the moment is about the wing origin. Drake's ``Wing`` (drake 1.51,
 ``multibody/plant/wing.cc``, ``Wing<T>::CalcSpatialForce``) evaluates the flow from the velocity
 of the *body origin* (``V_WorldBody.translational()``), not of the wing's aerodynamic centre;
-:class:`TabulatedWing` uses the wing origin's velocity, as WingStudio does. The two agree exactly
-when the wing origin is the body origin or the body does not rotate, which is where
-:func:`build_diagram` uses Drake's ``Wing`` (a ``flat plate`` profile whose stall angle is
-≥ 180°, so its moment is zero, at the body origin).
+:class:`TabulatedWing` uses each strip centre's velocity (the wing origin's for one strip), as
+WingStudio does. At one strip in the single-point form the two agree exactly when the wing origin
+is the body origin or the body does not rotate, which is where :func:`build_diagram` uses Drake's
+``Wing`` (a wing's own ``flat plate`` table whose stall angle is ≥ 180°, so its moment is zero,
+at the body origin, with ``configured=False, strips=1, passive=False``).
 """
 
 from __future__ import annotations
@@ -62,7 +65,7 @@ from .common import ExportError, copy_mesh, fmt, output_folder, servo_gains
 from .loads import ElementLoads, LoadSurface, LoadThruster
 
 if TYPE_CHECKING:
-    from wingstudio.dynamics import ServoConfig
+    from wingstudio.dynamics import ServoConfig, Simulation
 
 __all__ = ["DrakeAircraft", "TailDownwash", "TabulatedWing", "Thrusters", "build_diagram",
            "export_drake", "write_sdf", "uses_drake_wing"]
@@ -197,8 +200,11 @@ class TabulatedWing(LeafSystem):
     ``fluid_density`` (1, optional, default the tables' 1.204 kg/m³: the load scales with it),
     ``control_surface_deflection`` (1, rad, only for a ``wing_with_control_surface``); outputs
     ``spatial_force`` (one ``ExternallyAppliedSpatialForce`` at the wing origin, in world) and
-    ``aerodynamic_center`` (the wing origin in world). ``downwash``: the steady downwash of a
-    surface ahead (the configuration analysis's ε₀ and dε/dα), read from the same body inputs.
+    ``aerodynamic_center`` (the wing origin in world). ``downwash``: the downwash of a surface
+    ahead (the configuration analysis's ε₀, dε/dα and transport lag), read from the same body
+    inputs. Each surface is flown at its :class:`~wingstudio.export.loads.LoadStrips` (the
+    simulator's strips, :meth:`ElementLoads.from_simulation`), or at one point at its origin;
+    the strips' forces and moments are summed about the wing origin.
     """
 
     def __init__(self, body_index: Any, surfaces: Sequence[LoadSurface], loads: ElementLoads,
@@ -334,8 +340,13 @@ class Thrusters(LeafSystem):
 
 def uses_drake_wing(surfaces: Sequence[LoadSurface], model: SimModel) -> bool:
     """Whether Drake's own ``Wing`` flies this wing exactly: a flat plate with zero moment (stall
-    angle ≥ 180°), no control surface, its origin at the body origin."""
+    angle ≥ 180°), no control surface, its origin at the body origin, flown at one point (no
+    strips, or one strip at the origin in the single-point form: Drake's ``Wing`` is a point)."""
     if len(surfaces) != 1:
+        return False
+    strips = surfaces[0].strips
+    if strips is not None and (len(strips.weight) != 1 or strips.passive
+                               or not np.allclose(strips.p_SoSi_S, 0.0, atol=1e-12)):
         return False
     wing = next(w.element for w in model.wings if w.element.name == surfaces[0].element)
     return (wing.profile.strip().lower() == "flat plate" and wing.stall_angle_deg >= 180.0
@@ -387,27 +398,28 @@ class DrakeAircraft:
 
 def build_diagram(doc: Document, out_dir: str | Path, tables: Mapping[str, object] | None = None,
                   time_step_s: float = 1e-3, servo: ServoConfig | None = None,
-                  drake_wing: bool = True, configured: bool = True) -> DrakeAircraft:
+                  drake_wing: bool = True, configured: bool = True,
+                  strips: int | Mapping[str, int] | None = None,
+                  passive: bool = True) -> DrakeAircraft:
     """Write the SDFormat model into ``out_dir`` and assemble plant, wings, thrusters and servos.
 
     Servoed joints become PD-controlled joint actuators with the stiffness and damping of DART's
-    servo (Drake's discrete plant integrates them implicitly). The wings' tables are, unless
-    ``tables`` gives them, the configuration analysis's (``configured``: the tables the simulator
-    flies, ``wingstudio.flight.aircraft_setup``: each wing's effective slope and aerodynamic
-    centre), flown by :class:`TabulatedWing` with the configuration's steady downwash at each
-    tail (:class:`TailDownwash`; its transport lag and the strips are not carried, see
-    docs/export-drake.md); ``configured=False`` takes each
-    wing's own table, as the simulator builds it alone, and then Drake's ``Wing`` flies a wing
-    where it is exact (see :func:`uses_drake_wing`; not with ``drake_wing=False``)."""
+    servo (Drake's discrete plant integrates them implicitly). The wings are those of the
+    simulation WingStudio flies: ``configured`` (the default) the aircraft's
+    (``wingstudio.flight.aircraft_simulation``: the configuration analysis's tables, spanwise
+    loading and downwash, flown by :class:`TabulatedWing` with the downwash at each tail,
+    :class:`TailDownwash`), else each wing's own table alone (``Simulation(doc)``); ``tables``
+    replaces some of them (as ``Simulation(tables=...)``; a given function is evaluated as it
+    is). Each :class:`TabulatedWing` carries that simulation's spanwise strips (``strips`` and
+    ``passive`` as ``Simulation`` takes them: ``strips=1, passive=False`` is the single-point
+    model); a wing_with_control_surface flies its flat-plate panel (AVL's flap derivatives are
+    not carried, see docs/export-drake.md). Drake's ``Wing`` flies a wing where it is exact (see
+    :func:`uses_drake_wing`; not with ``drake_wing=False``)."""
     model = doc.simulation_view()
-    downwash: Mapping[str, Any] = {}
-    if tables is None and configured and model.wings:
-        from wingstudio.flight import aircraft_setup
-
-        config, tables = aircraft_setup(doc)
-        downwash = config.downwash
+    sim = _simulation(doc, tables, configured, strips, passive)
+    downwash: Mapping[str, Any] = sim.downwash
     sdf = write_sdf(doc, out_dir)
-    loads = ElementLoads.from_model(model, tables)
+    loads = ElementLoads.from_simulation(sim, passive, tables)
     gains = servo_gains(model, servo)
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlantSceneGraph(builder, time_step_s)
@@ -433,8 +445,9 @@ def build_diagram(doc: Document, out_dir: str | Path, tables: Mapping[str, objec
     wind_ports = []
     for name, surfaces in by_wing.items():
         body_index = plant.GetBodyByName(surfaces[0].body).index()
-        given = tables is not None and any(s.key in tables for s in surfaces)
-        if drake_wing and not given and uses_drake_wing(surfaces, model):
+        # a configured table (AVL's slope) or a given one is no longer Drake's flat plate
+        own = not configured and not (tables is not None and any(s.key in tables for s in surfaces))
+        if drake_wing and own and uses_drake_wing(surfaces, model):
             wing = next(w.element for w in model.wings if w.element.name == name)
             system = builder.AddSystem(Wing(body_index, wing.area_m2,
                                             RigidTransform(RotationMatrix(surfaces[0].X_BW[:3, :3]),
@@ -493,6 +506,23 @@ def build_diagram(doc: Document, out_dir: str | Path, tables: Mapping[str, objec
     diagram = builder.Build()
     return DrakeAircraft(diagram, plant, model.root, [c.name for c in model.inputs], drake_wings,
                          tabulated, sdf)
+
+
+def _simulation(doc: Document, tables: Mapping[str, object] | None, configured: bool,
+                strips: int | Mapping[str, int] | None, passive: bool) -> Simulation:
+    """The simulation whose wings the export carries: the aircraft's (configuration, span
+    loading, downwash; its control-surface panels rather than flap derivatives) or each wing's
+    own."""
+    from wingstudio.dynamics import Simulation
+
+    options: dict[str, Any] = {"tables": tables, "strips": strips, "passive": passive}
+    if not (configured and doc.simulation_view().wings):
+        return Simulation(doc, **options)
+    from wingstudio.flight import aircraft_setup, aircraft_simulation
+
+    config, _ = aircraft_setup(doc)
+    panels = {k: c for k, c in config.controls.items() if getattr(c, "kind", None) != "flap"}
+    return aircraft_simulation(doc, controls=panels, **options)
 
 
 def export_drake(doc: Document, out_dir: str | Path) -> Path:

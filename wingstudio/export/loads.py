@@ -2,10 +2,17 @@
 
 Every exporter that applies WingStudio's aerodynamics inside another engine (the pydrake
 ``TabulatedWing``, the MuJoCo callback, the JSBSim table builder) goes through
-:class:`ElementLoads`; the formulas themselves live in :mod:`wingstudio.dynamics.forces`
-(``wing_load``, ``thrust_force``, ``propellor_wrench``, ``control_surface_pose``) and are called
-only from :meth:`ElementLoads.surface_load`, :meth:`ElementLoads.surface_pose_B` and
+:class:`ElementLoads`; the formulas themselves live in :mod:`wingstudio.dynamics`
+(``elements.strip_load``, ``forces.wing_load``, ``thrust_force``, ``propellor_wrench``,
+``control_surface_pose``) and are called only from :meth:`ElementLoads.strip_load`,
+:meth:`ElementLoads.surface_load`, :meth:`ElementLoads.surface_pose_B` and
 :meth:`ElementLoads.thruster_wrench_B` below.
+
+A surface is flown at one point (its origin, the single-point form of aero-model.md §4) or, when
+it carries :class:`LoadStrips`, at the simulator's own spanwise strips: their centres, their
+shares of the configuration's span loading and their pitch damping are read from the
+simulator's :class:`wingstudio.dynamics.elements.Wing` (:meth:`ElementLoads.from_simulation`),
+never laid out again here, and each strip gets its own flow (body rotation included).
 
 Frames (monogram notation): W world (z up), B a body (its link frame), S a lifting surface's wing
 frame (quarter chord, x forward, y left, z up), Bo the body origin. ``V_WB = (w_WB_W, v_WBo_W)`` is
@@ -20,13 +27,15 @@ Example::
 
 from __future__ import annotations
 
-import math
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
+from wingstudio.dynamics.elements import StripLoad
+from wingstudio.dynamics.elements import strip_load as _strip_load
 from wingstudio.dynamics.forces import (
     CoefficientFunction,
     UniformTable,
@@ -39,7 +48,44 @@ from wingstudio.dynamics.forces import (
 from wingstudio.model.sim import SimModel
 from wingstudio.model.views import Propellor
 
-__all__ = ["ElementLoads", "LoadSurface", "LoadThruster", "resolve_tables"]
+from .common import ExportError
+
+if TYPE_CHECKING:
+    from wingstudio.dynamics import Simulation
+    from wingstudio.dynamics.elements import Wing
+
+__all__ = ["ElementLoads", "LoadStrips", "LoadSurface", "LoadThruster", "resolve_tables"]
+
+
+@dataclass(frozen=True)
+class LoadStrips:
+    """A surface's spanwise strips as the simulator flies them (:mod:`wingstudio.dynamics.elements`):
+    centres ``p_SoSi_S`` (n × 3) in the surface frame S (quarter chord, along ŷ_S), ``weight``
+    (n) each strip's share of the span loading (the surface's table is scaled by it; they sum to
+    1), ``chord_m``, ``damping`` (n) each strip's pitch damping per ``V·ω_y`` (``(π/16)ρc³b_i``,
+    N·m·s), and ``passive``: the simulator's centre-of-pressure form with that damping (False:
+    the single-point form of each strip)."""
+
+    p_SoSi_S: np.ndarray
+    weight: np.ndarray
+    chord_m: float
+    damping: np.ndarray
+    passive: bool
+
+    @staticmethod
+    def of(wing: Wing, passive: bool) -> LoadStrips:
+        """The strips of the simulator's ``wing`` (its ``p_BS``, ``weight`` and ``damping``, moved
+        into the wing frame: they then follow a deflected panel's pose)."""
+        R_BS, p_BSo = wing.X_BE[:3, :3], wing.X_BE[:3, 3]
+        return LoadStrips((np.asarray(wing.p_BS, float) - p_BSo) @ R_BS,
+                          np.array(wing.weight, float), float(wing.chord_m),
+                          np.array(wing.damping, float), bool(passive))
+
+    @staticmethod
+    def single_point() -> LoadStrips:
+        """One strip at the surface origin carrying the whole table: aero-model.md §4's
+        single-point form."""
+        return LoadStrips(np.zeros((1, 3)), np.ones(1), 0.0, np.zeros(1), False)
 
 
 @dataclass(frozen=True)
@@ -47,7 +93,7 @@ class LoadSurface:
     """A lifting surface on a body: a wing (``panel is None``) or the deflected flat-plate panel of
     a ``wing_with_control_surface`` (``panel = (chord_m, control_surface_chord_m)``, its deflection
     the input ``input_index``). ``X_BW`` is the wing's frame in the body; ``key`` names its table
-    (``"NAME"`` or ``"NAME:control_surface"``)."""
+    (``"NAME"`` or ``"NAME:control_surface"``), the whole surface's dimensional coefficients."""
 
     key: str
     element: str
@@ -56,6 +102,8 @@ class LoadSurface:
     table: CoefficientFunction
     panel: tuple[float, float] | None = None
     input_index: int | None = None
+    strips: LoadStrips | None = None
+    """The simulator's spanwise strips; ``None``: one point at the origin."""
 
 
 @dataclass(frozen=True)
@@ -128,6 +176,32 @@ class ElementLoads:
                                           te.lower_limit, te.upper_limit, channel[te.name]))
         return ElementLoads(model, surfaces, thrusters)
 
+    @staticmethod
+    def from_simulation(sim: Simulation, passive: bool,
+                        tables: Mapping[str, object] | None = None) -> ElementLoads:
+        """Surfaces and thrusters of the simulation ``sim`` flies, each surface with its strips
+        (:class:`LoadStrips`, taken from ``sim.wings`` and their control-surface panels) and the
+        table ``sim`` flies, or the one ``tables`` gives by key as it is (an exact function);
+        ``passive`` as ``sim`` was built with. A wing flying control derivatives on its own
+        strips (no panel) is refused: the export carries only the flat-plate panel."""
+        given = dict(tables or {})
+        loads = ElementLoads.from_model(sim.model, {**sim.tables, **given})
+        by_key: dict[str, Wing] = {}
+        for wing in sim.wings:
+            by_key[wing.name] = wing
+            if wing.panel is not None:
+                by_key[f"{wing.name}:control_surface"] = wing.panel
+        surfaces = []
+        for s in loads.surfaces:
+            if s.key not in by_key:
+                raise ExportError(f"{sim.model.base_dir}: model '{sim.model.name}': wing "
+                                  f"'{s.element}': the simulation flies its control surface as "
+                                  "AVL's flap derivatives on the wing's strips, which the export "
+                                  "does not carry (it carries the flat-plate panel: leave the "
+                                  "'flap' controls out of the simulation)")
+            surfaces.append(dataclasses.replace(s, strips=LoadStrips.of(by_key[s.key], passive)))
+        return ElementLoads(sim.model, surfaces, loads.thrusters)
+
     # --- the load formula: the only calls into wingstudio.dynamics.forces ----------------------
 
     @staticmethod
@@ -140,6 +214,27 @@ class ElementLoads:
         X_BS: np.ndarray = surface.X_BW @ control_surface_pose(surface.panel[0], surface.panel[1],
                                                                deflection_rad)
         return X_BS
+
+    @staticmethod
+    def strip_load(surface: LoadSurface, vx_mps: np.ndarray, vz_mps: np.ndarray, wy_radps: float,
+                   downwash_rad: float = 0.0) -> StripLoad:
+        """The loads of ``surface``'s strips (or its one point) in their strip frames, from each
+        strip centre's velocity relative to the air, ``vx_mps``/``vz_mps`` along x̂_S/ẑ_S, and the
+        body's rate about ŷ_S (positive pitches nose down): the simulator's strip formula
+        (:func:`wingstudio.dynamics.elements.strip_load`) with the surface's table scaled by each
+        strip's share of the span loading, its chord and pitch damping, in its form
+        (``passive``); ``downwash_rad`` lowers every strip's α (the flow turned by ε)."""
+        strips = surface.strips or LoadStrips.single_point()
+        table = surface.table
+
+        def coefficients(alpha_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            cL, cD, cM = (np.broadcast_to(c, np.shape(alpha_rad)) for c in table(alpha_rad))
+            return cL * strips.weight, cD * strips.weight, cM * strips.weight
+
+        eps = np.full(len(strips.weight), downwash_rad) if downwash_rad else None
+        return _strip_load(vx_mps, vz_mps, coefficients, wy_radps=wy_radps,
+                           chord_m=strips.chord_m, damping=strips.damping,
+                           passive=strips.passive, downwash_rad=eps)
 
     @staticmethod
     def surface_load(table: CoefficientFunction, R_FS: np.ndarray, v_SoA_F: np.ndarray) -> WingLoad:
@@ -184,25 +279,34 @@ class ElementLoads:
                            u: np.ndarray | None, wind_W: np.ndarray,
                            downwash_rad: float = 0.0
                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(p_WSo, force_W at So, moment_W)``, each (n, 3), of every surface at its body's pose
-        ``X_WB`` and velocity ``V_WB``, in one vectorised evaluation of the load formula; a
-        ``downwash_rad`` ε turns the flow at every surface by ε in its x-z plane (its α lowered
-        by ε, lift and drag along the turned flow), as the simulator's strips take it."""
-        n = len(self.surfaces)
-        R_WS = np.empty((n, 3, 3))
-        p_WSo = np.empty((n, 3))
-        v_SoA_W = np.empty((n, 3))
-        for k, s in enumerate(self.surfaces):
+        """``(p_WSi, force_W at Si, moment_W)``, each (rows, 3): every strip Si of every surface
+        (a single-point surface's one row at its origin; :meth:`surface_rows` says how many
+        each), its body at pose ``X_WB`` moving at ``V_WB`` (its rotation moves every strip at
+        its own velocity), in the constant wind ``wind_W``; a ``downwash_rad`` ε turns the flow
+        at every strip by ε in its x-z plane (α lowered by ε, lift and drag along the turned
+        flow), as the simulator's strips take it."""
+        p_all, f_all, m_all = [], [], []
+        for s in self.surfaces:
+            strips = s.strips or LoadStrips.single_point()
             X = X_WB[s.body]
             X_WS = X @ self.surface_pose_B(s, u)
-            w_W, v_W = V_WB[s.body]
-            R_WS[k] = X_WS[:3, :3]
-            p_WSo[k] = X_WS[:3, 3]
-            v_SoA_W[k] = v_W + _cross(w_W, p_WSo[k] - X[:3, 3]) - wind_W
-            if downwash_rad:
-                v_SoA_W[k] = R_WS[k] @ _turned(R_WS[k].T @ v_SoA_W[k], downwash_rad)
-        load = self.surface_load(_Stacked([s.table for s in self.surfaces]), R_WS, v_SoA_W)
-        return p_WSo, load.force_F, load.moment_F
+            R_WS = X_WS[:3, :3]
+            p_WSi = X_WS[:3, 3] + strips.p_SoSi_S @ R_WS.T
+            w_W, v_W = (np.asarray(x, float) for x in V_WB[s.body])
+            v_SiA_W = v_W + np.cross(w_W, p_WSi - X[:3, 3]) - wind_W
+            x_hat, y_hat, z_hat = R_WS[:, 0], R_WS[:, 1], R_WS[:, 2]
+            load = self.strip_load(s, v_SiA_W @ x_hat, v_SiA_W @ z_hat, float(w_W @ y_hat),
+                                   downwash_rad)
+            p_all.append(p_WSi)
+            f_all.append(load.force(x_hat, z_hat))
+            m_all.append(load.moment(y_hat))
+        if not p_all:
+            return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3))
+        return np.concatenate(p_all), np.concatenate(f_all), np.concatenate(m_all)
+
+    def surface_rows(self) -> list[int]:
+        """How many rows (strips) each surface has in :meth:`surface_wrenches_W`."""
+        return [len((s.strips or LoadStrips.single_point()).weight) for s in self.surfaces]
 
     def body_wrenches_W(self, X_WB: Mapping[str, np.ndarray],
                         V_WB: Mapping[str, tuple[np.ndarray, np.ndarray]],
@@ -220,32 +324,14 @@ class ElementLoads:
 
         if self.surfaces:
             p, f, m = self.surface_wrenches_W(X_WB, V_WB, u_c, np.asarray(wind_W_mps, float))
-            for k, s in enumerate(self.surfaces):
-                add(s.body, p[k], f[k], m[k])
+            rows = np.repeat(np.arange(len(self.surfaces)), self.surface_rows())
+            for row, k in enumerate(rows):
+                add(self.surfaces[k].body, p[row], f[row], m[row])
         for t in self.thrusters:
             f_B, m_B = self.thruster_wrench_B(t, u_c)
             R = X_WB[t.body][:3, :3]
             add(t.body, X_WB[t.body][:3, 3] + R @ t.p_BT, R @ f_B, R @ m_B)
         return out
-
-
-class _Stacked:
-    """Surface k's table evaluated at ``alpha_rad[k]``: many surfaces in one ``wing_load`` call."""
-
-    def __init__(self, tables: Sequence[CoefficientFunction]) -> None:
-        self.tables = tables
-
-    def __call__(self, alpha_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        rows = np.array([np.ravel(t(a)) for t, a in zip(self.tables, np.asarray(alpha_rad),
-                                                        strict=True)]).reshape(-1, 3)
-        return rows[:, 0], rows[:, 1], rows[:, 2]
-
-
-def _turned(v_S: np.ndarray, eps_rad: float) -> np.ndarray:
-    """``v_S`` (a surface's velocity relative to the air, in its frame S) turned about ŷ_S so that
-    its α = atan2(−v_z, v_x) drops by ``eps_rad``; the spanwise part is kept."""
-    c, s = math.cos(eps_rad), math.sin(eps_rad)
-    return np.array([v_S[0] * c - v_S[2] * s, v_S[1], v_S[2] * c + v_S[0] * s])
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
