@@ -202,7 +202,7 @@ class ElementLoads:
             surfaces.append(dataclasses.replace(s, strips=LoadStrips.of(by_key[s.key], passive)))
         return ElementLoads(sim.model, surfaces, loads.thrusters)
 
-    # --- the load formula: the only calls into wingstudio.dynamics.forces ----------------------
+    # --- the load formula: the only calls into wingstudio.dynamics' formulas ----------------
 
     @staticmethod
     def surface_pose_B(surface: LoadSurface, u: Sequence[float] | np.ndarray | None) -> np.ndarray:
