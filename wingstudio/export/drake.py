@@ -7,17 +7,20 @@ sphere collisions, the links' visuals), and supplies :class:`TabulatedWing`, a p
 ``LeafSystem`` with the ports of Drake's ``Wing`` (``body_poses``, ``body_spatial_velocities``,
 ``wind_velocity_at_aerodynamic_center``, ``fluid_density`` in; ``spatial_force``,
 ``aerodynamic_center`` out) plus a ``control_surface_deflection`` input for a
-``wing_with_control_surface``, evaluating WingStudio's tables with WingStudio's load formula.
-:func:`build_diagram` assembles plant, wings, thrusters and servos into one ``Diagram``.
+``wing_with_control_surface``, evaluating WingStudio's tables with WingStudio's load formula on
+the simulator's own spanwise strips (each strip's flow from its centre's velocity, body rotation
+included; its share of the span loading; the passive centre-of-pressure form with its pitch
+damping). :func:`build_diagram` assembles plant, wings, thrusters and servos into one ``Diagram``.
 
 Frames and signs are aero-model.md's: world z up, wing frame at the quarter chord, x forward, y
 left, z up; the moment is about the wing origin. Drake's ``Wing`` (drake 1.51,
 ``multibody/plant/wing.cc``, ``Wing<T>::CalcSpatialForce``) evaluates the flow from the velocity
 of the *body origin* (``V_WorldBody.translational()``), not of the wing's aerodynamic centre;
-:class:`TabulatedWing` uses the wing origin's velocity, as WingStudio does. The two agree exactly
-when the wing origin is the body origin or the body does not rotate, which is where
-:func:`build_diagram` uses Drake's ``Wing`` (a ``flat plate`` profile whose stall angle is
-≥ 180°, so its moment is zero, at the body origin).
+:class:`TabulatedWing` uses each strip centre's velocity (the wing origin's for one strip), as
+WingStudio does. At one strip in the single-point form the two agree exactly when the wing origin
+is the body origin or the body does not rotate, which is where :func:`build_diagram` uses Drake's
+``Wing`` (a wing's own ``flat plate`` table whose stall angle is ≥ 180°, so its moment is zero,
+at the body origin, with ``configured=False, strips=1, passive=False``).
 """
 
 from __future__ import annotations
@@ -42,7 +45,15 @@ from pydrake.multibody.plant import (
     Wing,
 )
 from pydrake.multibody.tree import PdControllerGains
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder, InputPort, LeafSystem, OutputPort
+from pydrake.systems.framework import (
+    Context,
+    Diagram,
+    DiagramBuilder,
+    EventStatus,
+    InputPort,
+    LeafSystem,
+    OutputPort,
+)
 from pydrake.systems.primitives import MatrixGain
 
 from wingstudio.aero import RHO_KG_M3
@@ -54,10 +65,10 @@ from .common import ExportError, copy_mesh, fmt, output_folder, servo_gains
 from .loads import ElementLoads, LoadSurface, LoadThruster
 
 if TYPE_CHECKING:
-    from wingstudio.dynamics import ServoConfig
+    from wingstudio.dynamics import ServoConfig, Simulation
 
-__all__ = ["DrakeAircraft", "TabulatedWing", "Thrusters", "build_diagram", "export_drake", "write_sdf",
-           "uses_drake_wing"]
+__all__ = ["DrakeAircraft", "TailDownwash", "TabulatedWing", "Thrusters", "build_diagram",
+           "export_drake", "write_sdf", "uses_drake_wing"]
 
 MESH_FORMATS = ("obj", "stl", "gltf", "vtk")
 """Mesh files the export copies for Drake's visuals (Drake's SDFormat reader takes them)."""
@@ -163,6 +174,24 @@ def _vector(port: InputPort, context: Context) -> np.ndarray:
     return cast(np.ndarray, port.Eval(context))  # a vector port
 
 
+@dataclass(frozen=True)
+class TailDownwash:
+    """The downwash a :class:`TabulatedWing` feels from a surface ahead, as the simulator applies
+    it: the flow at the wing turned by ε = ``eps0_rad + deps_dalpha · α_source(t − lag_m / V)``,
+    α_source the ``source`` surface's α at its origin (on body ``source_body``, a ``BodyIndex``),
+    V the wing's own airspeed. The past α_source is kept in the system's discrete state, sampled
+    every ``sample_s`` over the last ``history_s`` (older is taken as the oldest kept);
+    ``lag_m = 0`` is the steady downwash."""
+
+    source: LoadSurface
+    source_body: Any
+    eps0_rad: float
+    deps_dalpha: float
+    lag_m: float = 0.0
+    sample_s: float = 1e-3
+    history_s: float = 1.0
+
+
 class TabulatedWing(LeafSystem):
     """One wing (and its control-surface panel) with WingStudio's tables, on a MultibodyPlant.
 
@@ -171,11 +200,24 @@ class TabulatedWing(LeafSystem):
     ``fluid_density`` (1, optional, default the tables' 1.204 kg/m³: the load scales with it),
     ``control_surface_deflection`` (1, rad, only for a ``wing_with_control_surface``); outputs
     ``spatial_force`` (one ``ExternallyAppliedSpatialForce`` at the wing origin, in world) and
-    ``aerodynamic_center`` (the wing origin in world).
+    ``aerodynamic_center`` (the wing origin in world). ``downwash``: the downwash of a surface
+    ahead (the configuration analysis's ε₀, dε/dα and transport lag), read from the same body
+    inputs. Each surface is flown at its :class:`~wingstudio.export.loads.LoadStrips` (the
+    simulator's strips, :meth:`ElementLoads.from_simulation`), or at one point at its origin;
+    the strips' forces and moments are summed about the wing origin.
     """
 
-    def __init__(self, body_index: Any, surfaces: Sequence[LoadSurface], loads: ElementLoads) -> None:
+    def __init__(self, body_index: Any, surfaces: Sequence[LoadSurface], loads: ElementLoads,
+                 downwash: TailDownwash | None = None) -> None:
         super().__init__()
+        self._downwash = downwash
+        self._source_loads = (ElementLoads(loads.model, [downwash.source], [])
+                              if downwash is not None else None)
+        self._samples = 0
+        if downwash is not None and downwash.lag_m > 0:
+            self._samples = int(math.ceil(downwash.history_s / downwash.sample_s)) + 1
+            self.DeclareDiscreteState(np.full(2 * self._samples, np.nan))  # type: ignore[arg-type]  # pydrake's stubs type arrays as ndarray[float64], which no array matches; times, then α's
+            self.DeclarePeriodicDiscreteUpdateEvent(downwash.sample_s, 0.0, self._record)
         self._body = int(body_index)
         self._body_index = body_index
         self._loads = ElementLoads(loads.model, surfaces, [])
@@ -202,7 +244,8 @@ class TabulatedWing(LeafSystem):
             k = cast(int, self._panel.input_index)  # a panel has its input
             u = np.zeros(k + 1)
             u[k] = _vector(self.get_input_port(4), context)[0]
-        p, f, m = self._surfaces_W(X_WB, V, u, np.asarray(wind_W, float))
+        eps = 0.0 if self._downwash is None else self._epsilon(context, X_WB, V, wind_W)
+        p, f, m = self._surfaces_W(X_WB, V, u, np.asarray(wind_W, float), eps)
         p_WWo = X_WB[:3, :3] @ self._X_BW[:3, 3] + X_WB[:3, 3]
         force_W = f.sum(axis=0) * scale
         moment_W = (m.sum(axis=0) + np.cross(p - p_WWo, f).sum(axis=0)) * scale
@@ -212,11 +255,56 @@ class TabulatedWing(LeafSystem):
         out.F_Bq_W = SpatialForce(moment_W, force_W)
         output.set_value([out])
 
-    def _surfaces_W(self, X_WB: np.ndarray, V: Any, u: np.ndarray | None, wind_W: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _alpha_source(self, context: Any, wind_W: np.ndarray) -> float:
+        """The source surface's α at its origin now."""
+        d, loads = cast(TailDownwash, self._downwash), cast(ElementLoads, self._source_loads)
+        b = int(d.source_body)
+        X_src = cast(np.ndarray, _poses(self.get_input_port(0), context)[b].GetAsMatrix4())
+        V_src = _velocities(self.get_input_port(1), context)[b]
+        w_src, v_src = cast(np.ndarray, V_src.rotational()), cast(np.ndarray, V_src.translational())
+        return loads.surface_flow(d.source, X_src, (w_src, v_src), np.asarray(wind_W, float))[0]
+
+    def _wind(self, context: Any) -> np.ndarray:
+        wind = self.get_input_port(2)
+        return np.asarray(_vector(wind, context), float) if wind.HasValue(context) else np.zeros(3)
+
+    def _record(self, context: Any, discrete_state: Any) -> EventStatus:
+        """Keep the source's α now, dropping the oldest sample."""
+        n = self._samples
+        x = np.array(context.get_discrete_state_vector().CopyToVector())
+        times, alphas = x[:n], x[n:]
+        t = context.get_time()
+        if np.isfinite(times[-1]) and times[-1] >= t:          # time went back: start afresh
+            times[:], alphas[:] = np.nan, np.nan
+        times = np.append(times[1:], t)
+        alphas = np.append(alphas[1:], self._alpha_source(context, self._wind(context)))
+        discrete_state.get_mutable_vector().SetFromVector(np.concatenate([times, alphas]))
+        return EventStatus.Succeeded()
+
+    def _epsilon(self, context: Any, X_WB: np.ndarray, V: Any, wind_W: np.ndarray) -> float:
+        """ε now: ε₀ + dε/dα·α_source(t − lag/V), α_source interpolated in the kept samples and
+        its value now (the simulator's downwash, :class:`TailDownwash`)."""
+        d = cast(TailDownwash, self._downwash)
+        alpha_now = self._alpha_source(context, np.asarray(wind_W, float))
+        if self._samples == 0:
+            return d.eps0_rad + d.deps_dalpha * alpha_now
+        x = np.asarray(context.get_discrete_state_vector().CopyToVector())
+        t = context.get_time()
+        times, alphas = x[:self._samples], x[self._samples:]
+        kept = np.isfinite(times) & (times < t)
+        times, alphas = np.append(times[kept], t), np.append(alphas[kept], alpha_now)
+        speed = self._loads.surface_flow(self._loads.surfaces[0], X_WB,
+                                         (cast(np.ndarray, V.rotational()),
+                                          cast(np.ndarray, V.translational())),
+                                         np.asarray(wind_W, float))[1]
+        delay = d.lag_m / speed if speed > 0 else 0.0
+        return d.eps0_rad + d.deps_dalpha * float(np.interp(t - delay, times, alphas))
+
+    def _surfaces_W(self, X_WB: np.ndarray, V: Any, u: np.ndarray | None, wind_W: np.ndarray,
+                    downwash_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         body = self._loads.surfaces[0].body
         return self._loads.surface_wrenches_W({body: X_WB}, {body: (V.rotational(), V.translational())},
-                                              u, wind_W)
+                                              u, wind_W, downwash_rad)
 
     def _calc_center(self, context: Any, output: Any) -> None:
         X_WB = _poses(self.get_input_port(0), context)[self._body].GetAsMatrix4()
@@ -252,8 +340,13 @@ class Thrusters(LeafSystem):
 
 def uses_drake_wing(surfaces: Sequence[LoadSurface], model: SimModel) -> bool:
     """Whether Drake's own ``Wing`` flies this wing exactly: a flat plate with zero moment (stall
-    angle ≥ 180°), no control surface, its origin at the body origin."""
+    angle ≥ 180°), no control surface, its origin at the body origin, flown at one point (no
+    strips, or one strip at the origin in the single-point form: Drake's ``Wing`` is a point)."""
     if len(surfaces) != 1:
+        return False
+    strips = surfaces[0].strips
+    if strips is not None and (len(strips.weight) != 1 or strips.passive
+                               or not np.allclose(strips.p_SoSi_S, 0.0, atol=1e-12)):
         return False
     wing = next(w.element for w in model.wings if w.element.name == surfaces[0].element)
     return (wing.profile.strip().lower() == "flat plate" and wing.stall_angle_deg >= 180.0
@@ -305,16 +398,28 @@ class DrakeAircraft:
 
 def build_diagram(doc: Document, out_dir: str | Path, tables: Mapping[str, object] | None = None,
                   time_step_s: float = 1e-3, servo: ServoConfig | None = None,
-                  drake_wing: bool = True) -> DrakeAircraft:
+                  drake_wing: bool = True, configured: bool = True,
+                  strips: int | Mapping[str, int] | None = None,
+                  passive: bool = True) -> DrakeAircraft:
     """Write the SDFormat model into ``out_dir`` and assemble plant, wings, thrusters and servos.
 
     Servoed joints become PD-controlled joint actuators with the stiffness and damping of DART's
-    servo (Drake's discrete plant integrates them implicitly). Wings use Drake's ``Wing`` where it
-    is exact (see :func:`uses_drake_wing`; not for a wing whose table the caller gives, nor with
-    ``drake_wing=False``), else :class:`TabulatedWing`."""
+    servo (Drake's discrete plant integrates them implicitly). The wings are those of the
+    simulation WingStudio flies: ``configured`` (the default) the aircraft's
+    (``wingstudio.flight.aircraft_simulation``: the configuration analysis's tables, spanwise
+    loading and downwash, flown by :class:`TabulatedWing` with the downwash at each tail,
+    :class:`TailDownwash`), else each wing's own table alone (``Simulation(doc)``); ``tables``
+    replaces some of them (as ``Simulation(tables=...)``; a given function is evaluated as it
+    is). Each :class:`TabulatedWing` carries that simulation's spanwise strips (``strips`` and
+    ``passive`` as ``Simulation`` takes them: ``strips=1, passive=False`` is the single-point
+    model); a wing_with_control_surface flies its flat-plate panel (AVL's flap derivatives are
+    not carried, see docs/export-drake.md). Drake's ``Wing`` flies a wing where it is exact (see
+    :func:`uses_drake_wing`; not with ``drake_wing=False``)."""
     model = doc.simulation_view()
+    sim = _simulation(doc, tables, configured, strips, passive)
+    downwash: Mapping[str, Any] = sim.downwash
     sdf = write_sdf(doc, out_dir)
-    loads = ElementLoads.from_model(model, tables)
+    loads = ElementLoads.from_simulation(sim, passive, tables)
     gains = servo_gains(model, servo)
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlantSceneGraph(builder, time_step_s)
@@ -340,15 +445,21 @@ def build_diagram(doc: Document, out_dir: str | Path, tables: Mapping[str, objec
     wind_ports = []
     for name, surfaces in by_wing.items():
         body_index = plant.GetBodyByName(surfaces[0].body).index()
-        given = tables is not None and any(s.key in tables for s in surfaces)
-        if drake_wing and not given and uses_drake_wing(surfaces, model):
+        # a configured table (AVL's slope) or a given one is no longer Drake's flat plate
+        own = not configured and not (tables is not None and any(s.key in tables for s in surfaces))
+        if drake_wing and own and uses_drake_wing(surfaces, model):
             wing = next(w.element for w in model.wings if w.element.name == name)
             system = builder.AddSystem(Wing(body_index, wing.area_m2,
                                             RigidTransform(RotationMatrix(surfaces[0].X_BW[:3, :3]),
                                                            np.zeros(3)), RHO_KG_M3))  # type: ignore[arg-type]  # pydrake's stubs type arrays as ndarray[float64], which no array matches
             drake_wings.append(name)
         else:
-            system = builder.AddSystem(TabulatedWing(body_index, surfaces, loads))
+            d = downwash.get(name)
+            source = next((s for s in loads.surfaces if d is not None and s.key == d.source), None)
+            steady = None if d is None or source is None else TailDownwash(
+                source, plant.GetBodyByName(source.body).index(), float(d.eps0_rad),
+                float(d.deps_dalpha), float(d.lag_m), time_step_s or 1e-3)
+            system = builder.AddSystem(TabulatedWing(body_index, surfaces, loads, steady))
             tabulated.append(name)
             panel = next((s for s in surfaces if s.panel is not None), None)
             if panel is not None:
@@ -395,6 +506,23 @@ def build_diagram(doc: Document, out_dir: str | Path, tables: Mapping[str, objec
     diagram = builder.Build()
     return DrakeAircraft(diagram, plant, model.root, [c.name for c in model.inputs], drake_wings,
                          tabulated, sdf)
+
+
+def _simulation(doc: Document, tables: Mapping[str, object] | None, configured: bool,
+                strips: int | Mapping[str, int] | None, passive: bool) -> Simulation:
+    """The simulation whose wings the export carries: the aircraft's (configuration, span
+    loading, downwash; its control-surface panels rather than flap derivatives) or each wing's
+    own."""
+    from wingstudio.dynamics import Simulation
+
+    options: dict[str, Any] = {"tables": tables, "strips": strips, "passive": passive}
+    if not (configured and doc.simulation_view().wings):
+        return Simulation(doc, **options)
+    from wingstudio.flight import aircraft_setup, aircraft_simulation
+
+    config, _ = aircraft_setup(doc)
+    panels = {k: c for k, c in config.controls.items() if getattr(c, "kind", None) != "flap"}
+    return aircraft_simulation(doc, controls=panels, **options)
 
 
 def export_drake(doc: Document, out_dir: str | Path) -> Path:
