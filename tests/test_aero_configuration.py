@@ -106,6 +106,78 @@ def test_plane_downwash_matches_the_interface_and_the_geometry(plane_config):
         assert np.trapezoid(loading(eta), eta) / 2 == pytest.approx(1.0, abs=1e-3), name
 
 
+def _half_lift_slope(text: str) -> float:
+    """d(Σ c·c_l·width)/dα (m²/rad) of the strips at AVL Y < 0 (the aircraft's left, +y) of a
+    hand-written AVL file, from α = 0 and 4°."""
+    from optvl import OVLSolver
+
+    lift = []
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "hand.avl"
+        path.write_text(text)
+        saved = list(sys.path)
+        sys.path[:] = [p for p in saved if os.path.realpath(p or ".") != os.path.realpath(tmp)]
+        try:
+            solver = OVLSolver(geo_file=str(path))
+        finally:
+            sys.path[:] = saved
+        for alpha_deg in (0.0, 4.0):
+            solver.set_variable("alpha", alpha_deg)
+            solver.execute_run()
+            strips = next(iter(solver.get_strip_forces().values()))
+            left = np.asarray(strips["Y LE"]) < 0
+            lift.append(float(np.sum((np.asarray(strips["CL strip"]) * np.asarray(strips["chord"])
+                                      * np.asarray(strips["width"]))[left])))
+        del solver
+    return (lift[1] - lift[0]) / math.radians(4.0)
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered in divide:RuntimeWarning")  # optvl
+def test_panels_of_unequal_chord_stay_one_wing(plane_config, tmp_path):
+    """Drake's Plane with its left panel's chord 10 % longer (as the studio's inspector edits it):
+    the panels stay joined, and the left panel's lift is the left half's of AVL on the joined
+    planform written here as one surface (a chord step at y = 0), not the third less of a panel
+    analysed alone."""
+    from dataclasses import replace
+
+    sim, config, _ = plane_config
+    wings = [SimWing(replace(w.element, chord_m=0.228 * 1.1), w.body, w.X_BW)
+             if w.element.name == "LeftWing_force" else w for w in sim.wings]
+    edited = analyse_configuration(replace(sim, wings=wings), body_poses(sim), cache_dir=tmp_path)
+    left = edited.elements["LeftWing_force"]
+    assert left.joined_with == "RightWing_force"
+    # the joined planform, tip to tip (−0.3659 … +0.3624 m in AVL's Y, left = −Y), the left
+    # chord 0.2508 m about the same quarter chord, a 1 mm step at the root; flat (the slope does
+    # not depend on the camber)
+    def planform(c_left: float) -> str:
+        x_left = 0.25 * (0.228 - c_left)
+        return f"""joined Plane wing, edited
+0.0
+0 0 0.0
+0.16683 0.228 0.73172
+0.0 0.0 0.0
+SURFACE
+Wing
+8 1.0
+SECTION
+{x_left} -0.36586 0.0 {c_left} 0.0 30 0.0
+SECTION
+{x_left} -0.0005 0.0 {c_left} 0.0 1 0.0
+SECTION
+0.0 0.0005 0.0 0.228 0.0 30 0.0
+SECTION
+0.0 0.362393 0.0 0.228 0.0
+"""
+    hand, hand_before = _half_lift_slope(planform(0.228 * 1.1)), _half_lift_slope(planform(0.228))
+    before = config.elements["LeftWing_force"]
+    lift, lift_before = left.slope_per_rad * left.area_m2, before.slope_per_rad * before.area_m2
+    print(f"left panel's lift slope ×{lift / lift_before:.4f} for 10 % more chord "
+          f"(hand-written AVL ×{hand / hand_before:.4f}); {lift:.4f} m²/rad, hand {hand:.4f}")
+    assert lift == pytest.approx(hand, rel=0.05)
+    assert lift / lift_before == pytest.approx(hand / hand_before, abs=0.02)
+    assert 1.02 < lift / lift_before < 1.10  # more chord, a little more lift, not a third less
+
+
 def test_plane_is_cached_by_content(plane_config):
     sim, config, cache = plane_config
     again = analyse_configuration(sim, body_poses(sim), cache_dir=cache)
@@ -123,13 +195,13 @@ def test_simulated_neutral_point_with_configuration_downwash_is_avls(model, tmp_
     config, tables = configured_tables(doc, simulator_downwash=True, cache_dir=tmp_path)
     dimensional = {name: t.dimensional for name, t in tables.items()}
     simulated = static_stability(doc, dimensional, downwash=config.downwash)
-    # 1.5 % of c̄: the redesigned sample glider (incidences, CG from AVL) is 1.02 % off; issue 12
-    # asks 1 % of the simulated neutral point, which tests/test_flight_integration.py records
-    assert abs(simulated.x_np_m - config.neutral_point_x_m) < 0.015 * config.reference_chord_m
+    # issue 12: within 1 % of c̄ (the elements' own moments about their quarter chords, the
+    # height lever arms left to the sum over surfaces)
+    assert abs(simulated.x_np_m - config.neutral_point_x_m) < 0.01 * config.reference_chord_m
     # ... and this branch's simulator (no downwash), the downwash folded into the tails' slopes
     _, folded = configured_tables(doc, config, cache_dir=tmp_path)
     flown = static_stability(doc, {n: t.dimensional for n, t in folded.items()}, downwash=False)
-    assert abs(flown.x_np_m - config.neutral_point_x_m) < 0.015 * config.reference_chord_m
+    assert abs(flown.x_np_m - config.neutral_point_x_m) < 0.01 * config.reference_chord_m
 
 
 def test_plane_trims_level_at_14_mps_below_full_thrust(tmp_path):

@@ -92,11 +92,12 @@ def _pitching_moment_line(sim: Simulation, alpha_rad: float, z_cg_m: float
 @pytest.mark.parametrize("name", sorted(MODELS))
 def test_simulated_neutral_point_is_avls(name) -> None:
     """The point about which the simulator's pitching moment does not change with α (from its
-    loads at α = ±1°, thrust off, joints at 0) is AVL's neutral point within 1.5 % of c̄.
+    loads at α = ±1°, thrust off, joints at 0) is AVL's neutral point within 1 % of c̄ (issue 12).
 
-    Issue 12 asks for 1 %; measured on 2026-12-16: glider −1.23 %, plane −1.28 % (the simulated
-    point a little ahead of AVL's on both), so that target is not met yet and this bound records
-    what holds."""
+    Measured on 2026-12-16: glider −0.07 %, plane −0.10 %. Before, −1.2 % on both: the glider's
+    wing (3 cm above the root) had the forward tilt of its lift in its own moment as well as in the
+    strips' lever arms, and the plane's NACA 2412 table had a fifth less than AVL's slope where it
+    flies (a least-squares section slope through XFOIL's laminar-bubble jump); docs/aero.md."""
     doc = Document.load(MODELS[name])
     config, _ = aircraft_setup(doc)
     assert config.program.startswith("AVL") and config.neutral_point_x_m is not None
@@ -108,7 +109,7 @@ def test_simulated_neutral_point_is_avls(name) -> None:
     print(f"{name}: simulated neutral point {x_np:+.4f} m, AVL's "
           f"{config.neutral_point_x_m:+.4f} m: {100 * error:+.2f} % of c̄ "
           f"{config.reference_chord_m:.4f} m")
-    assert abs(error) < 0.015
+    assert abs(error) < 0.01
 
 
 def test_drakes_plane_trims_level_at_14_mps_below_full_thrust(capsys) -> None:

@@ -86,7 +86,7 @@
     <child link="wing"/>
   </joint>
   <joint name="elevator_joint" type="revolute">
-    <origin xyz="-0.33 0 0" rpy="0 0 0"/>
+    <origin xyz="-0.33 0 0" rpy="0 -0.003491 0"/>
     <parent link="fuselage"/>
     <child link="elevator"/>
     <axis xyz="0 1 0"/>

@@ -11,10 +11,11 @@ name says ``_deg``; C_m positive nose up; a control deflection δ is positive tr
 What is analysed (docs/aero.md, "Configuration analysis"):
 
 - every element is one AVL ``SURFACE`` (camber line of its profile, zero thickness);
-- a **mirror pair** (same chord, span and profile, positions mirrored in y, inner ends at most one
-  chord apart) is **joined**: each half is extended inboard to y = 0 so the pair is one wing of
-  its tip-to-tip aspect ratio (the fuselage gap carries the wing's circulation across, the classic
-  wing-through-fuselage assumption); each half is still its own surface, with its own forces;
+- a **pair** (two horizontal elements either side of y = 0 in one plane, inner ends at most one
+  chord apart; chords, spans and profiles may differ) is **joined**: each half is extended
+  inboard to y = 0 so the pair is one wing of its tip-to-tip aspect ratio (the fuselage gap
+  carries the wing's circulation across, the classic wing-through-fuselage assumption); each
+  half is still its own surface, with its own forces;
 - a surface **behind** another (quarter chord more than half the source's chord aft, spans
   overlapping, within one source span vertically) feels its downwash; AVL is run again without
   the source,
@@ -80,7 +81,7 @@ __all__ = [
     "control_surface_coefficients",
 ]
 
-CONFIG_MODEL_VERSION = "2"
+CONFIG_MODEL_VERSION = "4"
 """Bump when the analysis changes, to invalidate cached configurations."""
 ALPHA_STEP_DEG = 4.0
 """The second angle of attack (the first is 0): slopes are differences over it (AVL is linear)."""
@@ -96,9 +97,9 @@ smallest horizontal half span (or element). Equal widths from y = 0 put a tail's
 each surface, lets a wing's trailing leg pass by a coplanar tail's control point and the
 downwash there jumps with the vortex count (dε/dα −0.00 … 0.19 on the sample plane)."""
 JOIN_GAP_CHORDS = 1.0
-"""A mirror pair is joined when its inner ends are at most this many chords apart."""
+"""A pair is joined when its inner ends are at most this many (smaller) chords apart."""
 MATCH_TOLERANCE = 0.02
-"""Relative tolerance of 'same chord, span, mirrored position' (on the chord)."""
+"""Relative tolerance (on the larger chord) of 'the same height' of a joined pair."""
 
 
 class ConfigurationError(AeroInputError):
@@ -178,7 +179,7 @@ class ElementResult:
     induced_drag_factor: float | None
     CL0_in_config: float
     avl_area_m2: float  # the surface AVL analysed (a joined half reaches y = 0)
-    moment_per_lift: float | None  # dC_m/dC_L about its c/4 (own area and chord), from AVL's x_ac
+    moment_per_lift: float | None  # dC_m/dC_L about its c/4 (own area and chord), from AVL
 
 
 @dataclass
@@ -378,25 +379,31 @@ def _check_overlaps(elements: Sequence[_Element]) -> None:
                 )
 
 
+def _inner_end_m(e: _Element) -> float:
+    """How far the element's inner end is from y = 0 (negative: it crosses it)."""
+    return abs(float(e.p_R[1])) - 0.5 * e.span_m * abs(float(e.span_axis_R[1]))
+
+
 def _mirror_pairs(elements: Sequence[_Element]) -> dict[str, str]:
-    """Pairs joined into one wing, both ways (name → partner)."""
+    """Pairs joined into one wing, both ways (name → partner).
+
+    Two horizontal elements on either side of y = 0, in one plane (quarter chords at the same
+    height within ``MATCH_TOLERANCE`` of the larger chord, and along x within a quarter of the
+    smaller chord: their chords overlap), whose inner ends are at most ``JOIN_GAP_CHORDS``
+    smaller chords apart. Chord, span, incidence and profile may differ (a panel edited alone
+    stays part of its wing): AVL takes the pair as one wing with a step at y = 0, each half its
+    own ``SURFACE`` extended to it, both in one ``COMPONENT``."""
     pairs: dict[str, str] = {}
     for i, a in enumerate(elements):
         for b in elements[i + 1 :]:
             if a.name in pairs or b.name in pairs or a.vertical or b.vertical:
                 continue
-            tol = MATCH_TOLERANCE * a.chord_m
-            same = (
-                a.profile == b.profile
-                and abs(a.chord_m - b.chord_m) < tol
-                and abs(a.span_m - b.span_m) < tol
-                and abs(a.p_R[0] - b.p_R[0]) < tol
-                and abs(a.p_R[2] - b.p_R[2]) < tol
-                and abs(a.p_R[1] + b.p_R[1]) < tol
-                and a.p_R[1] * b.p_R[1] < 0
-            )
-            inner_gap = 2.0 * (abs(a.p_R[1]) - 0.5 * a.span_m * abs(a.span_axis_R[1]))
-            if same and -tol <= inner_gap <= JOIN_GAP_CHORDS * a.chord_m:
+            small, large = sorted((a.chord_m, b.chord_m))
+            tol = MATCH_TOLERANCE * large
+            one_plane = abs(a.p_R[2] - b.p_R[2]) < tol and abs(a.p_R[0] - b.p_R[0]) < 0.25 * small
+            either_side = a.p_R[1] * b.p_R[1] < 0
+            gap = _inner_end_m(a) + _inner_end_m(b)
+            if one_plane and either_side and -tol <= gap <= JOIN_GAP_CHORDS * small:
                 pairs[a.name], pairs[b.name] = b.name, a.name
     return pairs
 
@@ -450,15 +457,17 @@ def _safe(name: str) -> str:
 
 
 def _reference(elements: Sequence[_Element], pairs: Mapping[str, str]) -> tuple[float, float, float]:
-    """S, c, b of the main wing: the largest horizontal element (with its partner)."""
+    """S, c, b of the main wing: the largest horizontal element, with its partner (the two
+    halves to y = 0: S = Σ c_i·y_tip,i, b = Σ y_tip,i, c = S/b)."""
     horizontal = [e for e in elements if not e.vertical] or list(elements)
     main = max(horizontal, key=lambda e: e.chord_m * e.span_m)
-    if main.name in pairs:
-        _, tip = sorted(abs(p[1]) for p in main.tips_R())
-        span = 2.0 * tip
-    else:
-        span = main.span_m
-    return main.chord_m * span, main.chord_m, span
+    if main.name not in pairs:
+        return main.chord_m * main.span_m, main.chord_m, main.span_m
+    halves = [main, next(e for e in elements if e.name == pairs[main.name])]
+    tips = [max(abs(float(p[1])) for p in e.tips_R()) for e in halves]
+    area = sum(e.chord_m * y for e, y in zip(halves, tips, strict=True))
+    span = sum(tips)
+    return area, area / span, span
 
 
 def _geometry(
@@ -583,6 +592,20 @@ def _normal(e: _Element, surface: Mapping[str, float]) -> float:
     return float(surface["CX"] * z[0] + surface["CY"] * z[1] + surface["CZ"] * z[2])
 
 
+def _moment_about_quarter_chord(e: _Element, surface: Mapping[str, float], c_ref_m: float
+                                ) -> float:
+    """A surface's pitching moment about the element's own quarter chord, on AVL's S·c (nose up).
+
+    AVL's ``Cm`` is about the reference point (the root origin); moving it to the quarter chord
+    ``r`` (AVL axes: X aft, Z up) takes away ``(r × F)_Y = r_Z·F_X − r_X·F_Z`` with the surface's
+    force ``(CX, CZ)`` in the same axes. Both lever arms count: the height one is the forward tilt
+    of the lift with α (and the induced drag) on a wing above or below the root, which the
+    simulator applies itself through the strips' positions; leaving it in the element's own
+    moment counts it twice (the glider's wing, 3 cm up, moved its neutral point 1.2 % of c̄)."""
+    r = _avl_point(e.p_R)
+    return float(surface["Cm"] - (r[2] * surface["CX"] - r[0] * surface["CZ"]) / c_ref_m)
+
+
 def _points(elements: Sequence[_Element]) -> list[dict[str, float]]:
     points = [{"alpha": 0.0}, {"alpha": ALPHA_STEP_DEG}, {"beta": BETA_STEP_DEG}]
     points += [{e.control_id: DELTA_STEP_DEG} for e in elements if e.control]
@@ -629,10 +652,9 @@ def _analyse(
         else:
             slopes_cfg[e.name] = (s1["CL"] - s0["CL"]) * scale / alpha_step
             cl0[e.name] = s0["CL"] * scale
-            # aerodynamic centre x_ac = ΔCm·c_ref/ΔCL (root frame, x forward; AVL's Cm about the
-            # root origin, nose up): C_m about the element's c/4 = (x_ac − x_c4)/c_el · C_L
-            x_ac = (s1["Cm"] - s0["Cm"]) * c / (s1["CL"] - s0["CL"])
-            moment_per_lift[e.name] = float((x_ac - e.p_R[0]) / e.chord_m)
+            # dC_m/dC_L about the element's own c/4 (own area and chord): its aerodynamic centre
+            d_cm_c4 = _moment_about_quarter_chord(e, s1, c) - _moment_about_quarter_chord(e, s0, c)
+            moment_per_lift[e.name] = float(d_cm_c4 * c / ((s1["CL"] - s0["CL"]) * e.chord_m))
     without = dict(zip(alone_names, runs[1:], strict=True))
     total_slope = sum(slopes_cfg[e.name] * areas[e.name] for e in elements if not e.vertical)
     downwash: dict[str, Downwash] = {}
@@ -696,10 +718,9 @@ def _analyse(
         else:
             dcl = (sd["CL"] - s0["CL"]) * S / area / d
         dcd = (sd["CD"] - s0["CD"]) * S / area / d
-        # the element's own C_m about its quarter chord: M_c4 = M_ref + (X_c4 − X_ref)·L (X aft)
-        x_c4 = -float(e.p_R[0])
-        dcm_ref = (sd["Cm"] - s0["Cm"]) * S * c
-        dcm = (dcm_ref + x_c4 * (sd["CL"] - s0["CL"]) * S) / (area * e.chord_m) / d
+        # the element's own C_m about its quarter chord (own area and chord)
+        dcm_c4 = _moment_about_quarter_chord(e, sd, c) - _moment_about_quarter_chord(e, s0, c)
+        dcm = dcm_c4 * S * c / (area * e.chord_m) / d
         per_deg = np.degrees(1.0)
         key = e.control_id
         hinge = None
