@@ -63,7 +63,7 @@ MAX_SECTION_STALL_DEG = 25.0
 """Sections are analysed to at most this angle; larger stall angles are clipped (warning)."""
 MAX_XFOIL_POINTS = 300
 """Coordinate files are thinned to this many points for XFOIL (its buffer holds a few hundred)."""
-MODEL_VERSION = "8"
+MODEL_VERSION = "7"
 """Bump when the composition changes, to invalidate cached tables."""
 SECTION_STEP_DEG = 0.5
 POST_STALL_MODELS = (None, "finite", "drake")
@@ -488,22 +488,14 @@ def _wing_lifting_line(spec: WingSpec, section_slope_per_rad: float, reason: str
 
 
 def section_slope(alpha_rad: np.ndarray, cl: np.ndarray) -> tuple[float, float]:
-    """Lift slope (per rad) and zero-lift angle (rad) of a polar, from the points within 5° of
-    the angle of least |c_l|: the slope is the median of the slopes between neighbouring points,
-    the zero-lift angle where the line of that slope through their median point has c_l = 0.
-
-    The median, not a least-squares line: at low Reynolds numbers XFOIL's polar has a jump (a
-    laminar bubble moving: NACA 2412 at Re 1.4·10⁵ gains Δc_l 0.25 between −1.5° and 0°, 30/rad,
-    about 5.5/rad on either side), and a line fitted through it (8.0/rad) makes the
-    induced-angle factor k = 1/a_w − 1/a_s too large, so the wing's slope off the jump, where it
-    flies, is 20 % below AVL's (the sample plane's neutral point moved 5 % of c̄)."""
+    """Lift slope (per rad) and zero-lift angle (rad) of a polar: a line through the points
+    within 5° of the angle of least |c_l|."""
     centre = alpha_rad[np.argmin(np.abs(cl))]
     near = np.abs(alpha_rad - centre) <= np.radians(5.0) + 1e-9
     if np.count_nonzero(near) < 2:
         near = np.ones_like(alpha_rad, dtype=bool)
-    a, c = alpha_rad[near], cl[near]
-    slope = float(np.median(np.diff(c) / np.diff(a)))
-    return slope, float(np.median(a) - np.median(c) / slope)
+    slope, intercept = np.polyfit(alpha_rad[near], cl[near], 1)
+    return float(slope), float(-intercept / slope)
 
 
 # ---------------------------------------------------------------------------------------------

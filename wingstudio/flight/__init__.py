@@ -17,6 +17,7 @@ from .configuration import (
     aircraft_setup,
     aircraft_simulation,
     configuration,
+    configuration_lines,
     configured_tables,
     lowest_level_speed,
 )
@@ -48,6 +49,7 @@ __all__ = [
     "aircraft_simulation",
     "body_poses",
     "configuration",
+    "configuration_lines",
     "configured_tables",
     "lateral_modes",
     "linearise",

@@ -33,8 +33,8 @@ from wingstudio.model import Document, SimModel
 
 from .mass import body_poses, mass_properties
 
-__all__ = ["aircraft_setup", "aircraft_simulation", "configuration", "configured_tables",
-           "lowest_level_speed"]
+__all__ = ["aircraft_setup", "aircraft_simulation", "configuration", "configuration_lines",
+           "configured_tables", "lowest_level_speed"]
 
 _SETUP_CACHE: dict[str, tuple[Configuration, dict[str, CoefficientTable]]] = {}
 _SETUP_CACHE_SIZE = 16
@@ -141,10 +141,18 @@ def config_main(model: str, allow_outside: bool = False) -> int:
     except (AeroInputError, ValueError, OSError) as exc:  # the model layer's errors name the file
         print(f"error: {model}: {exc}", file=sys.stderr)
         return 2
-    print("\n".join(config.lines()))
-    sim = doc.simulation_view()
-    for channel in sim.inputs:
+    print("\n".join(configuration_lines(config, doc.simulation_view())))
+    return 0
+
+
+def configuration_lines(config: Configuration, model: Document | SimModel) -> list[str]:
+    """The configuration table (``Configuration.lines``: element, effective slope, share of
+    lift, downwash at it, control derivatives) and one line per input of ``model`` saying
+    whether it has control derivatives: what ``wingstudio coeffs --config`` prints and the
+    studio's coefficient panel shows."""
+    out = config.lines()
+    for channel in _sim(model).inputs:
         c = config.controls.get(channel.name)
         what = f"control derivatives above ({c.kind})" if c else "no control derivative"
-        print(f"  input {channel.name} ({channel.kind}): {what}")
-    return 0
+        out.append(f"  input {channel.name} ({channel.kind}): {what}")
+    return out

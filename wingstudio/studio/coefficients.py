@@ -9,6 +9,12 @@ the earlier curves at once; after an edit the wing's previous curves are drawn d
 new ones. The plots (plotly, in the browser: hover for values, drag to zoom) shade the attached
 range (section polar and finite wing, |α| ≤ α_s), the blend and the post-stall flat plate.
 
+Below the plots, the aircraft's configuration table (one AVL run on every wing at its pose:
+element, effective slope, share of lift, downwash at it, control derivatives), the lines of
+:func:`wingstudio.flight.configuration_lines` that ``wingstudio coeffs --config`` prints. It is
+built in the same worker, keyed by the simulation view's content, so it re-runs only when the
+geometry (or a wing's inputs) changes, and a change back shows the earlier table at once.
+
 Example::
 
     panel = CoefficientPanel(server.gui)
@@ -34,7 +40,7 @@ from typing import Any
 import numpy as np
 import viser
 
-from wingstudio.model import Document
+from wingstudio.model import Document, SimModel
 from wingstudio.model.views import Wing
 
 from .debounce import Debouncer
@@ -134,6 +140,19 @@ def build_curves(inputs: WingInputs, cache_dir: Path | None) -> Curves:
                   _stages_text(provenance), _files(provenance), time.perf_counter() - start)
 
 
+def build_configuration(sim: SimModel, cache_dir: Path | None) -> str:
+    """The configuration table's text for ``sim`` (runs in the worker process): the lines of
+    :func:`wingstudio.flight.configuration_lines`, or a one-line error naming the elements."""
+    from wingstudio.aero import AeroInputError
+    from wingstudio.flight import configuration, configuration_lines
+
+    try:
+        config = configuration(sim, cache_dir=cache_dir)
+    except (AeroInputError, ValueError, OSError) as err:
+        return f"error: {sim.name}: {err}"
+    return "\n".join(configuration_lines(config, sim))
+
+
 def _worker_pool() -> concurrent.futures.ProcessPoolExecutor:
     """One spawned worker process that exits when the studio's process is gone (even killed)."""
     return concurrent.futures.ProcessPoolExecutor(
@@ -183,6 +202,10 @@ class CoefficientPanel:
         self._gui = gui
         self._plots: dict[str, Any] = {}
         self._shown: tuple[Any, ...] | None = None
+        self._config_key = ""  # repr of the simulation view on show
+        self._configs: dict[str, str] = {}  # its table's text, by that key
+        self._config_running: set[str] = set()
+        self._config_sim: SimModel | None = None
         with gui.add_folder("Coefficients"):
             self._wing = gui.add_dropdown("wing", (NONE,), initial_value=NONE)
             self._wing.on_update(lambda _: self._display(schedule=True))
@@ -194,6 +217,8 @@ class CoefficientPanel:
             self._file = gui.add_dropdown("program file", ("(none)",), initial_value="(none)")
             self._file.on_update(lambda _: self._show_file())
             self._file_text = gui.add_markdown("")
+            with gui.add_folder("Configuration (AVL on the whole aircraft)"):
+                self._config = gui.add_markdown("")
 
     def update(self, doc: Document) -> None:
         """Note the current wings; schedule a rebuild for each wing whose inputs changed."""
@@ -205,12 +230,68 @@ class CoefficientPanel:
                 if old is not None and old != inputs and old in self._curves:
                     self._previous[name] = old
             self._current = wings
+            self._update_configuration(doc)
             options = (NONE, *wings)
             if self._wing.options != options:
                 self._wing.options = options
             if self._wing.value not in wings and wings:
                 self._wing.value = next(iter(wings))  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
             self._display(schedule=True)
+
+    def configuration_text(self) -> str | None:
+        """The configuration table of the model on show (None while it is built)."""
+        with self._lock:
+            return self._configs.get(self._config_key)
+
+    def _update_configuration(self, doc: Document) -> None:
+        """Show the model's configuration table, or schedule its build (debounced) when the
+        simulation view changed; a model that has none says why."""
+        try:
+            sim = doc.simulation_view()
+        except ValueError as err:  # the model layer's refusal names the file and element
+            self._config_key, self._config_sim = "", None
+            self._config.content = f"No configuration analysis: {err}"
+            return
+        if not sim.wings:
+            self._config_key, self._config_sim = "", None
+            self._config.content = "No wing elements: no configuration to analyse."
+            return
+        key = repr(sim)
+        self._config_key, self._config_sim = key, sim
+        if key not in self._configs and key not in self._config_running:
+            self._debouncer.call("(configuration)", self._submit_configuration)
+        self._show_configuration()
+
+    def _submit_configuration(self) -> None:
+        with self._lock:
+            key, sim = self._config_key, self._config_sim
+            if self._closed or sim is None or key in self._configs or key in self._config_running:
+                return
+            self._config_running.add(key)
+            if self._pool is None:
+                self._pool = _worker_pool()
+            future = self._pool.submit(build_configuration, sim, self.cache_dir)
+            self._show_configuration()
+        future.add_done_callback(lambda f: self._configuration_finished(key, f))
+
+    def _configuration_finished(self, key: str, future: concurrent.futures.Future[str]) -> None:
+        with self._lock:
+            self._config_running.discard(key)
+            if self._closed or future.cancelled():
+                return
+            try:
+                self._configs[key] = future.result()
+            except Exception as err:  # a crashed worker is shown, then replaced
+                self._configs[key] = f"worker failed: {type(err).__name__}: {err}"
+                self._pool = None
+            self._show_configuration()
+
+    def _show_configuration(self) -> None:
+        text = self._configs.get(self._config_key)
+        if text is not None:
+            self._config.content = f"```\n{text}\n```"
+        elif self._config_key:
+            self._config.content = "configuration analysis (AVL) running…"
 
     def forget_previous(self) -> None:
         """No dashed previous tables (another model was opened)."""
@@ -236,7 +317,7 @@ class CoefficientPanel:
         while time.monotonic() < deadline:
             self._debouncer.flush()
             with self._lock:
-                if not self._running:
+                if not self._running and not self._config_running:
                     return True
             time.sleep(0.05)
         return False
