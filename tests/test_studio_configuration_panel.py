@@ -18,9 +18,9 @@ DRAKE_PLANE = Path(__file__).resolve().parent / "data" / "drake" / "Wingeron" / 
 
 
 @pytest.fixture
-def panel(tmp_path: Path):
+def panel():
     server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
-    panel = CoefficientPanel(server.gui, debounce_s=0.05, cache_dir=tmp_path)
+    panel = CoefficientPanel(server.gui, debounce_s=0.05)  # the default cache: what `coeffs` reads
     yield panel
     panel.close()
     server.stop()
