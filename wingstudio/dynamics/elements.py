@@ -174,30 +174,28 @@ def strip_load(
 
     In S, lift ``cL·V·(v_xz × ŷ) = cL·V·(−v_z, 0, v_x)``, drag ``−cD·V·(v_x, 0, v_z)``, moment
     ``−cM·V²`` about ŷ (positive C_m nose up, a rotation about −ŷ).
+
+    The formula itself is the compiled :func:`wingstudio.dynamics.kernel.strip_row` (and
+    ``strip_flow`` for α), which the simulator's per-step pass calls for every strip; arguments
+    broadcast together, and the results have their shape.
     """
-    vx, vz = vx_mps, vz_mps
-    V = np.hypot(vx, vz)
-    alpha = np.arctan2(-vz, vx)
-    if downwash_rad is not None:
-        alpha = np.mod(alpha - downwash_rad + math.pi, 2 * math.pi) - math.pi
-        vx = V * np.cos(alpha)
-        vz = -V * np.sin(alpha)
-    cL, cD, cM = coefficients(alpha)
-    V2 = V * V
-    if not passive:
-        return StripLoad(alpha, V, -V * (cL * vz + cD * vx), V * (cL * vx - cD * vz), -cM * V2,
-                         wy_radps, chord_m)
-    cN = cL * np.cos(alpha) + cD * np.sin(alpha)
-    # cM/cN, 0 where the normal force vanishes (the couple then carries all of cM)
-    lever = np.minimum(np.maximum(cM * cN / (cN * cN + 1e-300), -0.75 * chord_m),
-                       0.25 * chord_m)
-    # the centre of pressure at lever·x̂ moves at v + ω × lever·x̂: its z part drops by ω_y·lever
-    uz = vz - wy_radps * lever
-    U = np.hypot(vx, uz)
-    fz = U * (cL * vx - cD * uz)
-    damping_V = damping * V / (1.0 + damping_implicit * V)
-    my = (cN * lever - cM) * V2 - lever * fz - damping_V * wy_radps
-    return StripLoad(alpha, V, (cL * uz + cD * vx) * -U, fz, my, wy_radps, chord_m)
+    from . import kernel
+
+    args = [np.asarray(x, dtype=float) for x in (vx_mps, vz_mps, wy_radps, chord_m, damping,
+                                                 damping_implicit)]
+    eps = np.asarray(0.0 if downwash_rad is None else downwash_rad, dtype=float)
+    shape = np.broadcast_shapes(eps.shape, *(a.shape for a in args))
+
+    def flat(x: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), shape)).reshape(-1)
+
+    vx, vz, wy, chord, damp, implicit = (flat(a) for a in args)
+    alpha, V, ux, uz = kernel.strip_flow_array(vx, vz, flat(eps), downwash_rad is not None)
+    cL, cD, cM = (flat(c) for c in coefficients(alpha.reshape(shape)))
+    fx, fz, my = kernel.strip_forces_array(alpha, V, ux, uz, cL, cD, cM, wy, chord, damp, implicit,
+                                           passive)
+    return StripLoad(alpha.reshape(shape), V.reshape(shape), fx.reshape(shape), fz.reshape(shape),
+                     my.reshape(shape), wy_radps, chord_m)
 
 
 @dataclass(eq=False)  # identity: a wing and its panel share a name, and arrays do not compare
@@ -321,14 +319,14 @@ class Servo:
 
 @dataclass
 class StripBank:
-    """Every strip of every wing, stacked for one vectorised pass per step.
+    """Every strip of every wing, stacked in the packed arrays of the compiled per-step pass
+    (:func:`wingstudio.dynamics.kernel.strip_pass`; the layouts are in :mod:`.kernel`).
 
     Rows ``[start, stop)`` of ``ranges[k]`` belong to wing ``wings[k]``; a wing's reference row
-    (its origin, weight 0) is ``refs[k]``: the α and airspeed the simulator reports. The loaded
-    bodies are ``bodies`` (skeleton indices); the pass takes their spatial velocities stacked as
-    DART gives them (``w_B, v_B`` per body, body frame) and returns their wrenches
-    (``F_B, T_B`` about each body origin, body frame) through two constant matrices:
-    ``[vx; vz; ω_y] = G·s`` (strip-frame components) and ``[F; T] = N·[fx; fz; my]``.
+    (its origin, weight 0) is ``refs[k]``: the α and airspeed the simulator reports. ``bodies``
+    are the loaded bodies (skeleton indices). ``row_i``/``row_f`` hold each row's body, table
+    nodes, centre ``p_BS``, axes, chord, weight, damping and ground-effect factors; ``nodes``
+    every table's node values and steps.
     """
 
     wings: list[Wing]
@@ -337,10 +335,13 @@ class StripBank:
     ranges: list[tuple[int, int]] = field(init=False)
     refs: np.ndarray = field(init=False)
     bodies: list[int] = field(init=False)
-    _ground: bool = field(default=False, init=False)
-    _implicit: np.ndarray | float = field(default=0.0, init=False)
+    row_i: np.ndarray = field(init=False)
+    row_f: np.ndarray = field(init=False)
+    nodes: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
+        from . import kernel as K
+
         self.ranges = []
         rows = 0
         for w in self.wings:
@@ -351,7 +352,6 @@ class StripBank:
 
         self.body = np.array([w.body for w, n in per_wing for _ in range(n)], dtype=int)
         self.bodies = sorted(set(self.body.tolist()))
-        self._column = np.array([self.bodies.index(b) for b in self.body], dtype=int)
         self.chord = np.array([w.chord_m for w, n in per_wing for _ in range(n)])
         self.weight = np.concatenate([w.weight for w in self.wings] + [np.zeros(len(self.wings))])
         self.damping = np.concatenate([w.damping for w in self.wings] +
@@ -366,15 +366,22 @@ class StripBank:
             start += t._nodes.shape[1]
         nodes = (np.concatenate([t._nodes for t in tables], axis=1)
                  if tables else np.zeros((3, 2)))
-        # node values and the step to the next node, gathered together: one fancy index a pass
-        self._nodes = np.vstack([nodes, np.diff(nodes, axis=1, append=nodes[:, -1:])])
+        # node values and the step to the next node
+        self.nodes = np.ascontiguousarray(np.vstack([nodes, np.diff(nodes, axis=1,
+                                                                    append=nodes[:, -1:])]))
         which = [next(i for i, t in enumerate(tables) if t is w.table) for w in self.wings]
         per_row = [which[k] for k, w in enumerate(self.wings) for _ in w.eta] + which
-        self._offset = np.array([offsets[i] for i in per_row], dtype=int)
-        self._inv = np.array([tables[i].inv_step_per_rad for i in per_row])
-        self._last = np.array([tables[i]._nodes.shape[1] - 2 for i in per_row], dtype=int)
-        self.lift_factor = np.ones(len(self.body))
-        self.drag_induced = np.zeros(len(self.body))
+        n = len(self.body)
+        self.row_i = np.zeros((n, 3), dtype=np.int64)
+        self.row_i[:, 0] = self.body
+        self.row_i[:, 1] = [offsets[i] for i in per_row]
+        self.row_i[:, 2] = [tables[i]._nodes.shape[1] - 2 for i in per_row]
+        self.row_f = np.zeros((n, K.ROW_F_COLUMNS))
+        self.row_f[:, K.R_CHORD] = self.chord
+        self.row_f[:, K.R_WEIGHT] = self.weight
+        self.row_f[:, K.R_DAMPING] = self.damping
+        self.row_f[:, K.R_INV_STEP] = [tables[i].inv_step_per_rad for i in per_row]
+        self.row_f[:, K.R_LIFT_FACTOR] = 1.0
         self._build_controls()
         self.update_geometry()
 
@@ -404,6 +411,11 @@ class StripBank:
         self._control_inputs = np.array(inputs, dtype=int)
         self._control_delta = np.zeros(len(self._control_rows))
 
+    @property
+    def has_controls(self) -> bool:
+        """Whether some rows carry control-derivative increments."""
+        return self._control_rows is not None
+
     def set_deflections(self, u: np.ndarray) -> None:
         """The deflections (rad) of the derivative-model control surfaces from input vector
         ``u`` (no-op without them)."""
@@ -411,106 +423,55 @@ class StripBank:
             self._control_delta = np.asarray(u, float)[self._control_inputs]
 
     def update_geometry(self) -> None:
-        """Recompute the strip centres, axes and the maps G and N (after a deflection)."""
-        n = len(self.body)
+        """Recompute the strip centres and axes (after a deflection) into ``row_f``."""
+        from . import kernel as K
+
         p = [w.p_BS for w in self.wings] + [w.X_BE[:3, 3][None] for w in self.wings]
         self.p_BS = np.concatenate(p) if p else np.zeros((0, 3))
         R = [np.broadcast_to(w.X_BE[:3, :3], (len(w.eta), 3, 3)) for w in self.wings] + \
             [w.X_BE[:3, :3][None] for w in self.wings]
         R_BS = np.concatenate(R) if R else np.zeros((0, 3, 3))
         self.axes = (R_BS[:, :, 0].copy(), R_BS[:, :, 1].copy(), R_BS[:, :, 2].copy())
-        x_hat, y_hat, z_hat = self.axes
-        px, pz = np.cross(self.p_BS, x_hat), np.cross(self.p_BS, z_hat)
-        m = len(self.bodies)
-        G = np.zeros((3, n, m, 6))  # spatial velocity per body: (w, v)
-        N = np.zeros((m, 6, 3, n))  # wrench per body: (F, T)
-        rows = np.arange(n)
-        c = self._column
-        G[0, rows, c, :3], G[0, rows, c, 3:] = px, x_hat
-        G[1, rows, c, :3], G[1, rows, c, 3:] = pz, z_hat
-        G[2, rows, c, :3] = y_hat
-        N[c, :3, 0, rows], N[c, 3:, 0, rows] = x_hat, px
-        N[c, :3, 1, rows], N[c, 3:, 1, rows] = z_hat, pz
-        N[c, 3:, 2, rows] = y_hat
-        self._G = G.reshape(3 * n, 6 * m)
-        self._N = N.reshape(6 * m, 3 * n)
+        self.row_f[:, K.R_P:K.R_P + 3] = self.p_BS
+        for column, axis in zip((K.R_X, K.R_Y, K.R_Z), self.axes, strict=True):
+            self.row_f[:, column:column + 3] = axis
 
-    def coefficients(self, alpha_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Every row's table at its α (linear between nodes), times the strip weight, with the
-        ground-effect factors applied (lift × ``lift_factor``, induced drag lowered by
-        ``drag_induced · cL²``)."""
-        x = (alpha_rad + math.pi) * self._inv  # α in [−π, π] (strip_load wraps it)
-        i = x.astype(np.intp)
-        np.minimum(i, self._last, out=i)
-        g = self._nodes.take(i + self._offset, axis=1)  # a new array: updated in place below
-        x -= i
-        g[3:] *= x
-        g[:3] += g[3:]
-        g[:3] *= self.weight
-        cL, cD, cM = g[0], g[1], g[2]
-        if self._control_rows is not None:
-            self._add_control_increments(alpha_rad, cL, cD, cM)
-        if self._ground:
-            cD = cD - self.drag_induced * cL * cL
-            cL = cL * self.lift_factor
-        return cL, cD, cM
-
-    def _add_control_increments(self, alpha_rad: np.ndarray, cL: np.ndarray, cD: np.ndarray,
-                                cM: np.ndarray) -> None:
-        """Add, in place, each controlled row's dimensional share of
+    def control_increments(self, alpha_rad: np.ndarray, out: np.ndarray) -> None:
+        """Write each controlled row's dimensional share of
         :func:`~wingstudio.aero.configuration.control_surface_coefficients` (the one formula of
-        a flap's increments) at the row's α and its surface's deflection."""
+        a flap's increments) at the row's α (``alpha_rad``, every row) and its surface's
+        deflection into ``out`` (rows × 3: ΔcL, ΔcD, ΔcM)."""
         from wingstudio.aero.configuration import control_surface_coefficients
 
         rows = self._control_rows
+        if rows is None:
+            return
         dL, dD, dM = control_surface_coefficients(alpha_rad[rows], self._control_delta,
                                                   self._control)  # type: ignore[arg-type]
-        cL[rows] += dL * self._control_scale
-        cD[rows] += dD * self._control_scale
-        cM[rows] += dM * self._control_scale * self._control_chord
+        out[rows, 0] = dL * self._control_scale
+        out[rows, 1] = dD * self._control_scale
+        out[rows, 2] = dM * self._control_scale * self._control_chord
 
-    def set_ground_effect(self, lift_factor: np.ndarray | None, drag_induced: np.ndarray | None
-                          ) -> None:
+    def set_ground_effect(self, lift_factor: np.ndarray, drag_induced: np.ndarray) -> None:
         """Per-row ground-effect lift factor and the coefficient of ``cL²`` removed from drag
-        (``(1 − f_D)/(π·AR·½ρS·w_i)`` per strip), or ``None`` for free air."""
-        self._ground = lift_factor is not None
-        if lift_factor is not None and drag_induced is not None:
-            self.lift_factor = lift_factor
-            self.drag_induced = drag_induced
+        (``(1 − f_D)/(π·AR·½ρS·w_i)`` per strip)."""
+        from . import kernel as K
 
-    def flow(self, spatial_velocity: np.ndarray, air_S: np.ndarray | None
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(vx, vz, ω_y)`` of every row in its strip frame from the loaded bodies' spatial
-        velocities ``(n_bodies, 6)`` (``w_B, v_B``, DART's order) and the air's velocity at each
-        row ``air_S`` (rows × 3, body frames) or ``None`` for still air."""
-        n = len(self.body)
-        flow = self._G @ spatial_velocity.reshape(-1)
-        vx, vz, wy = flow[:n], flow[n:2 * n], flow[2 * n:]
-        if air_S is not None:
-            x_hat, _, z_hat = self.axes
-            vx = vx - np.sum(air_S * x_hat, axis=1)
-            vz = vz - np.sum(air_S * z_hat, axis=1)
-        return vx, vz, wy
+        self.row_f[:, K.R_LIFT_FACTOR] = lift_factor
+        self.row_f[:, K.R_DRAG_INDUCED] = drag_induced
 
     def set_implicit_damping(self, dt_s: float, inertia_kgm2: np.ndarray) -> None:
         """Integrate the pitch damping linearly implicitly over a step of ``dt_s``: each row's
         damping ``k·V`` becomes ``k·V/(1 + dt·K·V/I)``, ``I`` its body's moment of inertia about
         the strip's ŷ through the centre of mass and ``K`` the summed damping of the body's rows
         (a stiff damper on a 1e-5 kg elevator would otherwise overshoot within one step)."""
+        from . import kernel as K
+
         total = np.zeros(int(self.body.max()) + 1 if len(self.body) else 0)
         np.add.at(total, self.body, self.damping)
         with np.errstate(divide="ignore"):
-            self._implicit = dt_s * total[self.body] / np.asarray(inertia_kgm2, dtype=float)
-
-    def loads(self, vx: np.ndarray, vz: np.ndarray, wy: np.ndarray,
-              downwash_rad: np.ndarray | None = None) -> tuple[StripLoad, np.ndarray]:
-        """The strip loads from :meth:`flow`, and the loaded bodies' wrenches
-        ``(n_bodies, 6)``: force then moment about the body origin, body frames."""
-        load = strip_load(vx, vz, self.coefficients, wy_radps=wy, chord_m=self.chord,
-                          damping=self.damping, damping_implicit=self._implicit,
-                          passive=self.passive, downwash_rad=downwash_rad)
-        wrench = self._N @ np.concatenate([load.fx_N, load.fz_N, load.my_Nm])
-        return load, wrench.reshape(-1, 6)
+            self.row_f[:, K.R_IMPLICIT] = dt_s * total[self.body] / np.asarray(inertia_kgm2,
+                                                                                dtype=float)
 
     def forces_B(self, load: StripLoad) -> np.ndarray:
         """(rows, 3) strip forces in their body frames."""

@@ -17,9 +17,12 @@ Conventions
   N·m in torque mode), then every force element that takes an input (thrust and propellor in their
   own units, ``wing_with_control_surface`` deflection in radians). Each is clamped to its limits.
 - Forces are evaluated at the state at the start of a step and held over it (explicit): one
-  ``getVelocities`` and one body Jacobian per loaded body give every body's spatial velocity, and
-  the loads go to DART as one generalised force ``Jᵀ·wrench`` added to the joint forces for the
-  step; ``alpha_rad`` and friends describe the current state.
+  ``getPositions`` and one ``getVelocities`` feed one compiled pass (:mod:`.kernel`: kinematics
+  along the joint tree, every strip's load, ``Σ Jᵀ·wrench``), and the loads go to DART as one
+  generalised force added to the joint forces for the step; ``alpha_rad`` and friends describe
+  the current state. The velocities read for the divergence check after a step are the next
+  step's: the state changes only through DART's step, :meth:`Simulation.set_state` and
+  :meth:`Simulation.reset`.
 - Joint servos are DART's joint springs with the rest position at the commanded angle: DART
   integrates joint springs and dampers implicitly, so a stiff servo stays stable at 1 ms even on
   Drake's 1e-5 kg glider elevator (an explicit PD with the same gains would need dt < 0.1 ms).
@@ -74,10 +77,6 @@ InputLike = Sequence[float] | np.ndarray | Mapping[str, float] | None
 """An input: a vector in ``Simulation.input_names`` order, a ``{name: value}`` mapping (missing
 names keep their current value), or ``None`` for "unchanged"."""
 
-_ZERO3 = np.zeros(3)
-QUASI_STEADY_CHECK_STEPS = 5
-"""The reduced pitch rate is checked every this many load evaluations (the warning's time is
-within that many steps)."""
 _NO_AERO = UniformTable(1.0 / (2 * math.pi), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
 
 
@@ -337,10 +336,13 @@ class Simulation:
         self.warnings: list[str] = []
         """Warnings of this run: where the quasi-steady aerodynamics left their validity."""
         self._warned: set[str] = set()
-        self._steps_unchecked = 0
+        from . import kernel
+
+        self._kernel = kernel
         self._build_surfaces(tables or {})
         self._build_thrusters()
         self._build_joint_inputs()
+        self._build_tree()
         limit2 = np.full(len(self.position_names), max_rate_radps**2)
         if not self.model.fixed_base:
             limit2[[3, 4, 5] if not planar else [0, 1]] = max_speed_mps**2
@@ -353,6 +355,7 @@ class Simulation:
                                       f"needs wingstudio.dynamics.{module}, which is not "
                                       "installed here")
         self._build_downwash(downwash or {})
+        self._build_pass()
         self.reset()
 
     # --- construction -------------------------------------------------------------------------
@@ -417,13 +420,6 @@ class Simulation:
                 panels.append(wing.panel)
         self._bank = StripBank(self.wings + panels if self._aero else [], self._passive)
         self._aero_bodies = self._bank.bodies
-        self._aero_nodes = [self._bodies[b] for b in self._aero_bodies]
-        n_aero = len(self._aero_nodes)
-        self._J_rows = [(slice(6 * k, 6 * k + 6), bn) for k, bn in enumerate(self._aero_nodes)]
-        self._J = np.zeros((6 * n_aero, self._skel.getNumDofs()))
-        # a wrench row (F, T) per body, reordered as DART's Jacobian rows (angular, linear)
-        self._wrench_to_J = (np.arange(6 * n_aero).reshape(-1, 2, 3)[:, ::-1].reshape(-1)
-                             if n_aero else np.zeros(0, dtype=int))
         self._refs = self._bank.refs[:len(self.wings)]
         inertia = []
         for strip_wing in self._bank.wings:
@@ -517,6 +513,77 @@ class Simulation:
                                    float(d.eps0_rad), float(d.deps_dalpha), float(d.lag_m)))
         self._alpha_history: list[tuple[float, np.ndarray]] = []
 
+    def _build_tree(self) -> None:
+        """The joint tree for :func:`.kernel.kinematics` (layout in :mod:`.kernel`), read from
+        the DART skeleton: each body's parent, joint kind, dof, ``X_PJ`` and axis."""
+        K = self._kernel
+        n = len(self._bodies)
+        index = {bn.getName(): b for b, bn in enumerate(self._bodies)}
+        tree_i = np.zeros((n, 3), dtype=np.int64)
+        tree_f = np.zeros((n, 15))
+        root = self.built.root_joint
+        if self.model.fixed_base:
+            kind = K.WELD
+            X = root.getTransformFromParentBodyNode().matrix()
+            tree_f[0, :9], tree_f[0, 9:12] = X[:3, :3].reshape(-1), X[:3, 3]
+        elif self.planar:
+            kind = K.PLANAR
+            tree_f[0, 0:3] = root.getTranslationalAxis1()
+            tree_f[0, 3:6] = root.getTranslationalAxis2()
+            tree_f[0, 12:15] = root.getRotationalAxis()
+        else:
+            kind = K.FREE
+        tree_i[0] = (-1, kind, 0)
+        for b, bn in enumerate(self._bodies):
+            joint = bn.getParentJoint()
+            identity = [np.eye(4)] if b else [np.eye(4), np.eye(4)]
+            frames = [joint.getTransformFromChildBodyNode().matrix()] + (
+                [] if b else [joint.getTransformFromParentBodyNode().matrix()])
+            if kind != K.WELD and not all(np.array_equal(X, I) for X, I in
+                                          zip(frames, identity, strict=True)):
+                raise SimulationError(f"link '{bn.getName()}': its joint frame is not the link "
+                                      "frame, which the simulator's kinematics assume")
+            if b == 0:
+                continue
+            X = joint.getTransformFromParentBodyNode().matrix()
+            joint_kind = {"RevoluteJoint": K.REVOLUTE, "PrismaticJoint": K.PRISMATIC}[
+                joint.getType()]
+            tree_i[b] = (index[bn.getParentBodyNode().getName()], joint_kind,
+                         joint.getIndexInSkeleton(0))
+            tree_f[b, :9], tree_f[b, 9:12] = X[:3, :3].reshape(-1), X[:3, 3]
+            tree_f[b, 12:15] = joint.getAxis()
+        self._tree_i, self._tree_f = tree_i, tree_f
+
+    def _build_pass(self) -> None:
+        """The buffers and flags of the per-step pass (:func:`.kernel.strip_pass`)."""
+        K = self._kernel
+        n, rows = len(self._bodies), self._n_rows
+        self._pose = np.zeros((n, 12))
+        self._rel = np.zeros((n, 12))
+        self._vel = np.zeros((n, 6))
+        self._wrench = np.zeros((n, 6))
+        self._row_in = np.zeros((rows, 7))
+        self._row_out = np.zeros((rows, 8))
+        self._tau = np.zeros(self._skel.getNumDofs())
+        self._thrust = np.zeros((n, 6))
+        flags = np.zeros(K.FLAG_COUNT, dtype=np.int64)
+        flags[K.F_ROOT] = self._tree_i[0, 1]
+        flags[K.F_PASSIVE] = self._passive
+        flags[K.F_AIR] = self._needs_air
+        flags[K.F_DOWNWASH] = bool(self._downwash)
+        flags[K.F_INCREMENTS] = self._bank.has_controls
+        flags[K.F_GROUND] = self._ground_effect
+        self._flags = flags
+        self._flags_given = flags.copy()
+        self._flags_given[K.F_KINEMATICS_GIVEN] = 1
+        self._flags_flow = self._flags_given.copy()
+        self._flags_flow[K.F_FLOW_ONLY] = 1
+        self._before_pass = bool(self._needs_air or self._ground_effect or self._downwash
+                                 or self._bank.has_controls)
+        self._loaded = bool(self._bank.wings or self.thrusters)
+        self._v_next: np.ndarray | None = None
+        self._have_loads = False
+
     def _downwash_angles(self, vx: np.ndarray, vz: np.ndarray) -> np.ndarray:
         """ε per strip row: ``eps0 + deps_dalpha · α_source(t − lag/V)``, the source's α from
         its reference row now and from the history of earlier steps (V: the feeling wing's)."""
@@ -539,11 +606,12 @@ class Simulation:
         return eps
 
     def _strip_poses_W(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(R_WB per row, p_W per row)`` of every strip row."""
+        """``(R_WB per row, p_W per row)`` of every strip row, from the kinematics of the
+        current pass (:meth:`_compute_loads` runs them first)."""
         bank = self._bank
-        X = np.array([bn.getWorldTransform().matrix() for bn in self._bodies])
-        R = X[bank.body, :3, :3]
-        p_W = np.einsum("nij,nj->ni", R, bank.p_BS) + X[bank.body, :3, 3]
+        pose = self._pose[bank.body]
+        R = pose[:, :9].reshape(-1, 3, 3)
+        p_W = np.einsum("nij,nj->ni", R, bank.p_BS) + pose[:, 9:]
         return R, p_W
 
     def _air_at_strips(self) -> np.ndarray:
@@ -664,23 +732,16 @@ class Simulation:
         self._prepare_constant_wrenches()
 
     def _prepare_constant_wrenches(self) -> None:
-        """Thrust per body (body frame, about the body origin); bodies without wings get theirs
-        now, the others with their aerodynamic wrench every step."""
-        n = len(self._bodies)
-        F = np.zeros((n, 3))
-        T = np.zeros((n, 3))
+        """Thrust per body (``(m_B, f_B)``: moment about the body origin then force, body frame),
+        added to the strips' wrenches in every pass."""
+        self._thrust[:] = 0.0
         self._thrust_B: list[tuple[np.ndarray, np.ndarray]] = []
         for t in self.thrusters:
             f, m = t.load(float(self._u[t.input_index]))
             p = t.X_BE[:3, 3]
-            F[t.body] += f
-            T[t.body] += np.cross(p, f) + m
+            self._thrust[t.body, 3:] += f
+            self._thrust[t.body, :3] += np.cross(p, f) + m
             self._thrust_B.append((f, m))
-        self._thrust_wrench = np.hstack([F, T])[self._aero_bodies]
-        for b in range(n):
-            if b not in self._aero_bodies:
-                self._bodies[b].setExtForce(F[b], _ZERO3, True, True)
-                self._bodies[b].setExtTorque(T[b], True)
 
     # --- state --------------------------------------------------------------------------------
 
@@ -752,6 +813,7 @@ class Simulation:
         self._skel.setVelocities(v)
         self._world.setTime(float(state.t_s))
         self._loads_valid = False
+        self._v_next = None
         if getattr(self, "_alpha_history", None):
             self._alpha_history.clear()
 
@@ -767,43 +829,74 @@ class Simulation:
     # --- stepping -----------------------------------------------------------------------------
 
     def _compute_loads(self) -> None:
-        """Aerodynamic wrench per loaded body (body frame, about its origin), α and airspeed of
-        every wing, and their generalised force ``Jᵀ·wrench``: one ``getVelocities`` and one body
-        Jacobian per loaded body (body frame, ``J·v`` its spatial velocity), then one numpy pass
-        over every strip (:meth:`StripBank.loads`)."""
+        """Every strip's load, α and airspeed, and the generalised force ``Σ Jᵀ·wrench`` of the
+        strips and thrusters: one ``getPositions`` and one ``getVelocities`` (the divergence
+        check's, after a step) into one compiled pass (:func:`.kernel.strip_pass`). Wind,
+        propwash and ground effect need the strips' poses first, downwash and control
+        derivatives their α: those run the kinematics (and the flow) before the pass."""
         if self._loads_valid:
             return
-        bank = self._bank
-        if not bank.wings:
-            self._wrench = np.zeros((0, 6))
+        if not self._loaded:
             self._generalised_force = None
             self._loads_valid = True
             return
-        J, skel = self._J, self._skel
-        for rows, bn in self._J_rows:
-            J[rows] = skel.getJacobian(bn)
-        sv = (J @ skel.getVelocities()).reshape(-1, 6)
-        air_S = self._air_at_strips() if self._needs_air else None
-        vx, vz, wy = bank.flow(sv, air_S)
-        downwash = self._downwash_angles(vx, vz) if self._downwash else None
-        if self._ground_effect:
-            self._apply_ground_effect()
-        try:
-            load, wrench = bank.loads(vx, vz, wy, downwash)
-        except IndexError:  # a NaN α indexes nowhere: the state is not finite
-            self._raise_bad_load(None)
-        check = float(wrench.sum())
-        if check - check != 0.0:
-            self._raise_bad_load(load)
-        self._strip_load = load
-        self._wrench = wrench + self._thrust_wrench
-        self._generalised_force = self._wrench.reshape(-1)[self._wrench_to_J] @ J
-        self._steps_unchecked += 1
-        if self._steps_unchecked >= QUASI_STEADY_CHECK_STEPS:
-            self._steps_unchecked = 0
-            if load.beyond_quasi_steady():
+        K = self._kernel
+        q = self._skel.getPositions()
+        v = self._v_next if self._v_next is not None else self._skel.getVelocities()
+        self._v_next = None
+        flags = self._flags
+        if self._before_pass:
+            self._prepare_pass(q, v)
+            flags = self._flags_given
+        status = K.strip_pass(self._tree_i, self._tree_f, self._bank.row_i, self._bank.row_f,
+                              self._bank.nodes, flags, q, v, self._row_in, self._thrust,
+                              self._pose, self._rel, self._vel, self._row_out, self._wrench,
+                              self._tau)
+        self._have_loads = bool(self._bank.wings)
+        if status & K.NOT_FINITE:
+            self._raise_bad_load(self._strip_load)
+        self._generalised_force = self._tau
+        if status & K.BEYOND_QUASI_STEADY:
+            load = self._strip_load
+            if load is not None:
                 self._warn_quasi_steady(load.q_hat)
         self._loads_valid = True
+
+    def _prepare_pass(self, q: np.ndarray, v: np.ndarray) -> None:
+        """The kinematics, then the per-row inputs that need them: the air at every strip
+        (wind, atmosphere, propwash), the ground-effect factors, the downwash angles and the
+        control-derivative increments (these two from a flow-only pass)."""
+        K = self._kernel
+        K.kinematics(self._tree_i, self._tree_f, int(self._flags[K.F_ROOT]), q, v, self._pose,
+                     self._rel, self._vel)
+        if self._needs_air:
+            self._row_in[:, :3] = self._air_at_strips()
+        if self._ground_effect:
+            self._apply_ground_effect()
+        if not (self._downwash or self._bank.has_controls):
+            return
+        K.strip_pass(self._tree_i, self._tree_f, self._bank.row_i, self._bank.row_f,
+                     self._bank.nodes, self._flags_flow, q, v, self._row_in, self._thrust,
+                     self._pose, self._rel, self._vel, self._row_out, self._wrench, self._tau)
+        vx = np.ascontiguousarray(self._row_out[:, 0])
+        vz = np.ascontiguousarray(self._row_out[:, 1])
+        if self._downwash:
+            self._row_in[:, 3] = self._downwash_angles(vx, vz)
+        if self._bank.has_controls:
+            alpha = K.strip_flow_array(vx, vz, np.ascontiguousarray(self._row_in[:, 3]),
+                                       bool(self._downwash))[0]
+            self._bank.control_increments(alpha, self._row_in[:, 4:7])
+
+    @property
+    def _strip_load(self) -> StripLoad | None:
+        """The strip loads of the last pass (copies), ``None`` before the first."""
+        if not self._have_loads:
+            return None
+        from .elements import StripLoad
+
+        out = self._row_out
+        return StripLoad(out[:, 3].copy(), out[:, 4].copy(), out[:, 5].copy(), out[:, 6].copy(),
+                         out[:, 7].copy(), out[:, 2].copy(), self._bank.chord)
 
     def _warn_quasi_steady(self, q_hat: np.ndarray) -> None:
         """Say once per wing that its reduced pitch rate left the quasi-steady range."""
@@ -880,10 +973,12 @@ class Simulation:
             self._loads_valid = False
         joint_forces = self._apply_loads()
         self._world.step(False)
-        self._restore_joint_forces(joint_forces)
+        if joint_forces is not None:
+            self._skel.setForces(joint_forces)
         self._loads_valid = False
         v = self._skel.getVelocities()
-        if not float((v * v) @ self._inv_limit2) < 1.0:
+        self._v_next = v  # the next pass's velocities: nothing else moves the state
+        if not self._kernel.within_limits(v, self._inv_limit2):
             self._raise_divergence()
 
     def accelerations(self, state: State | None = None, u: InputLike = None) -> np.ndarray:
@@ -920,7 +1015,7 @@ class Simulation:
                 worst, worst_rate = b, speed / self.max_speed_mps + rate / self._max_rate_radps
                 worst_speed, worst_w = speed, rate
         culprit = ""
-        load = getattr(self, "_strip_load", None)
+        load = self._strip_load
         loads = [] if load is None else [
             (float(np.linalg.norm(self._bank.forces_B(load)[lo:hi].sum(axis=0))), w.name)
             for w, (lo, hi) in zip(self._bank.wings, self._bank.ranges, strict=True)
@@ -953,14 +1048,18 @@ class Simulation:
     @property
     def alpha_rad(self) -> np.ndarray:
         """α of every wing at its origin (rad, ``wing_names`` order), as of the last loads."""
-        load = getattr(self, "_strip_load", None)
-        return self._zeros.copy() if load is None else load.alpha_rad[self._refs]
+        if not self._have_loads:
+            return self._zeros.copy()
+        alpha: np.ndarray = self._row_out[self._refs, 3]
+        return alpha
 
     @property
     def airspeed_mps(self) -> np.ndarray:
         """Airspeed of every wing at its origin (m/s), as of the last loads."""
-        load = getattr(self, "_strip_load", None)
-        return self._zeros.copy() if load is None else load.airspeed_mps[self._refs]
+        if not self._have_loads:
+            return self._zeros.copy()
+        speed: np.ndarray = self._row_out[self._refs, 4]
+        return speed
 
     # --- per-step access ----------------------------------------------------------------------
 
@@ -1007,7 +1106,7 @@ class Simulation:
         X = self.poses()
         X_list = [X[n] for n in self.body_names]
         out: dict[str, ElementLoad] = {}
-        load = getattr(self, "_strip_load", None)
+        load = self._strip_load
         alphas = self.alpha_rad
         if load is not None:
             forces, moments = self._bank.forces_B(load), self._bank.moments_B(load)
@@ -1049,7 +1148,7 @@ class Simulation:
         X = self.poses()
         X_list = [X[n] for n in self.body_names]
         air = self._air_at_strips() if self._needs_air else None
-        load = getattr(self, "_strip_load", None)
+        load = self._strip_load
         out = {}
         for k, wing in enumerate(self.wings):
             if load is None:

@@ -1,0 +1,416 @@
+"""The simulator's compiled per-step pass (numba): kinematics along the joint tree, the strip
+formula, the coefficient tables, and the Jacobian-transpose map of the loads to one generalised
+force.
+
+This module holds the aerodynamic formula of :func:`wingstudio.dynamics.elements.strip_load` (the
+only copy: ``strip_load`` calls :func:`strip_forces_array`, and the per-step pass
+:func:`strip_pass` calls the same scalar :func:`strip_row` for every strip). It imports numba, so
+it is imported lazily: by the first ``strip_load`` call or ``Simulation``, never by ``wingstudio
+--help``. Compiled code is cached on disk (numba's ``cache=True``): next to this file when that is
+writable, else in the user's cache directory (numba's own fallback), else in a ``wingstudio-numba``
+directory under the system's temporary directory; ``NUMBA_CACHE_DIR`` overrides all three.
+
+Layouts (all C-contiguous; body ``b`` is DART's body index, parents before children):
+
+- ``tree_i`` (bodies × 3, int64): parent body (−1 for the root), joint kind (:data:`REVOLUTE`,
+  :data:`PRISMATIC`; the root's kind is ``flags[F_ROOT]``), index of the joint's dof in ``q``.
+- ``tree_f`` (bodies × 15): ``R_PJ`` (row-major), ``p_PJ``, the unit axis ``a`` in the joint
+  (= child) frame. The root row holds, for a weld, ``R_WR, p_WR``; for a planar root, its
+  translation axes in ``[0:3]`` and ``[3:6]`` and its rotation axis in ``[12:15]``.
+- ``pose`` (bodies × 12): ``R_WB`` (row-major) and ``p_WB``; ``rel`` the same for ``X_PB``.
+- ``vel`` (bodies × 6): the spatial velocity ``(w_B, v_B)`` of each body in its own frame (DART's
+  ``getSpatialVelocity``); ``wrench`` (bodies × 6) a wrench ``(m_B, f_B)`` about the body origin
+  in the body frame (the thrust in, summed with the strip loads, then accumulated down the tree).
+- ``row_i`` (rows × 3, int64): body, first table node, last valid segment of each strip row.
+- ``row_f`` (rows × :data:`ROW_F_COLUMNS`): see the ``R_*`` column indices.
+- ``row_in`` (rows × 7): per step, the air's velocity at the row (body frame), the downwash ε, and
+  the control-derivative increments ``(ΔcL, ΔcD, ΔcM)`` (dimensional, weighted).
+- ``row_out`` (rows × 8): ``vx, vz, ω_y`` (strip frame, air included, before downwash), α, V,
+  ``fx, fz, my`` (strip frame, about the strip centre).
+- ``nodes`` (6 × nodes): every table's ``cL, cD, cM`` node values, then the steps to the next node.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numba
+import numpy as np
+
+from .elements import QUASI_STEADY_LIMIT  # elements imports this module lazily: no cycle
+
+__all__ = [
+    "FLAG_COUNT",
+    "PLANAR",
+    "PRISMATIC",
+    "REVOLUTE",
+    "ROW_F_COLUMNS",
+    "WELD",
+    "FREE",
+    "kinematics",
+    "strip_flow_array",
+    "strip_forces_array",
+    "strip_pass",
+    "strip_row",
+    "within_limits",
+]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+REVOLUTE, PRISMATIC = 0, 1
+FREE, PLANAR, WELD = 0, 1, 2
+
+# columns of row_f
+R_P, R_X, R_Y, R_Z = 0, 3, 6, 9
+R_CHORD, R_WEIGHT, R_DAMPING, R_IMPLICIT, R_INV_STEP, R_LIFT_FACTOR, R_DRAG_INDUCED = range(12, 19)
+ROW_F_COLUMNS = 19
+
+# flags of strip_pass
+F_ROOT, F_PASSIVE, F_AIR, F_DOWNWASH, F_INCREMENTS, F_GROUND, F_KINEMATICS_GIVEN, F_FLOW_ONLY = \
+    range(8)
+FLAG_COUNT = 8
+
+# bits of strip_pass's status
+NOT_FINITE, BEYOND_QUASI_STEADY = 1, 2
+
+
+def _fallback_cache_dir() -> str:
+    user = str(os.getuid()) if hasattr(os, "getuid") else "user"
+    return os.path.join(tempfile.gettempdir(), f"wingstudio-numba-{user}")
+
+
+def _compiled(fn: F) -> F:
+    """``numba.njit(cache=True)``; numba looks for a writable cache next to the source, then in
+    the user cache directory, and raises if neither is: then a private temporary directory."""
+    try:
+        return numba.njit(cache=True)(fn)  # type: ignore[no-any-return]
+    except RuntimeError:  # "cannot cache function ...: no locator available"
+        numba.config.CACHE_DIR = _fallback_cache_dir()
+        return numba.njit(cache=True)(fn)  # type: ignore[no-any-return]
+
+
+# --- the strip formula (docs/aero-model.md §4; elements module docstring) -----------------------
+
+
+@_compiled
+def _wrap_pi(x: float) -> float:
+    """``x`` wrapped into [−π, π): ``%`` is Python's (and numpy's ``mod``), the sign of 2π."""
+    return (x + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@_compiled
+def strip_flow(vx: float, vz: float, eps: float, downwash: bool
+               ) -> tuple[float, float, float, float]:
+    """``(α, V, vx, vz)`` of a strip from its velocity relative to the air in its frame S; with
+    ``downwash`` the flow turned by ε (α lowered by ε, V unchanged)."""
+    V = math.hypot(vx, vz)
+    alpha = math.atan2(-vz, vx)
+    if downwash:
+        alpha = _wrap_pi(alpha - eps)
+        vx = V * math.cos(alpha)
+        vz = -V * math.sin(alpha)
+    return alpha, V, vx, vz
+
+
+@_compiled
+def strip_row(alpha: float, V: float, vx: float, vz: float, cL: float, cD: float, cM: float,
+              wy: float, chord: float, damping: float, implicit: float, passive: bool
+              ) -> tuple[float, float, float]:
+    """``(fx, fz, my)`` of one strip in its frame S (the formula of
+    :func:`wingstudio.dynamics.elements.strip_load`, whose docstring states it)."""
+    V2 = V * V
+    if not passive:
+        return -V * (cL * vz + cD * vx), V * (cL * vx - cD * vz), -cM * V2
+    cN = cL * math.cos(alpha) + cD * math.sin(alpha)
+    # cM/cN, 0 where the normal force vanishes (the couple then carries all of cM); clipped to
+    # the chord (a NaN stays NaN)
+    lever = cM * cN / (cN * cN + 1e-300)
+    if lever < -0.75 * chord:
+        lever = -0.75 * chord
+    if lever > 0.25 * chord:
+        lever = 0.25 * chord
+    # the centre of pressure at lever·x̂ moves at v + ω × lever·x̂: its z part drops by ω_y·lever
+    uz = vz - wy * lever
+    U = math.hypot(vx, uz)
+    fz = U * (cL * vx - cD * uz)
+    damping_V = damping * V / (1.0 + implicit * V)
+    my = (cN * lever - cM) * V2 - lever * fz - damping_V * wy
+    return (cL * uz + cD * vx) * -U, fz, my
+
+
+@_compiled
+def strip_flow_array(vx: np.ndarray, vz: np.ndarray, eps: np.ndarray, downwash: bool
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`strip_flow` of every element of 1-D arrays."""
+    n = vx.shape[0]
+    alpha, V, ux, uz = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        alpha[i], V[i], ux[i], uz[i] = strip_flow(vx[i], vz[i], eps[i], downwash)
+    return alpha, V, ux, uz
+
+
+@_compiled
+def strip_forces_array(alpha: np.ndarray, V: np.ndarray, vx: np.ndarray, vz: np.ndarray,
+                       cL: np.ndarray, cD: np.ndarray, cM: np.ndarray, wy: np.ndarray,
+                       chord: np.ndarray, damping: np.ndarray, implicit: np.ndarray,
+                       passive: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`strip_row` of every element of 1-D arrays."""
+    n = alpha.shape[0]
+    fx, fz, my = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        fx[i], fz[i], my[i] = strip_row(alpha[i], V[i], vx[i], vz[i], cL[i], cD[i], cM[i], wy[i],
+                                        chord[i], damping[i], implicit[i], passive)
+    return fx, fz, my
+
+
+# --- kinematics along the joint tree ------------------------------------------------------------
+
+
+@_compiled
+def _axis_rotation(a: np.ndarray, angle: float, R: np.ndarray) -> None:
+    """``R`` (9, row-major) = rotation by ``angle`` about the unit axis ``a`` (Eigen's
+    ``AngleAxis``, as DART's revolute joint)."""
+    s, c = math.sin(angle), math.cos(angle)
+    sx, sy, sz = s * a[0], s * a[1], s * a[2]
+    cx, cy, cz = (1.0 - c) * a[0], (1.0 - c) * a[1], (1.0 - c) * a[2]
+    R[0], R[4], R[8] = cx * a[0] + c, cy * a[1] + c, cz * a[2] + c
+    t = cx * a[1]
+    R[1], R[3] = t - sz, t + sz
+    t = cx * a[2]
+    R[2], R[6] = t + sy, t - sy
+    t = cy * a[2]
+    R[5], R[7] = t - sx, t + sx
+
+
+@_compiled
+def _exp_rotation(r: np.ndarray, R: np.ndarray) -> None:
+    """``R`` (9, row-major) = exp([r]×), DART's exponential map of a rotation vector."""
+    theta = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    if theta < 1e-6:
+        a, b = 1.0, 0.5
+    else:
+        a, b = math.sin(theta) / theta, (1.0 - math.cos(theta)) / (theta * theta)
+    x, y, z = r[0], r[1], r[2]
+    R[0], R[4], R[8] = 1.0 - b * (y * y + z * z), 1.0 - b * (x * x + z * z), 1.0 - b * (x * x + y * y)
+    R[1], R[3] = -a * z + b * x * y, a * z + b * x * y
+    R[2], R[6] = a * y + b * x * z, -a * y + b * x * z
+    R[5], R[7] = -a * x + b * y * z, a * x + b * y * z
+
+
+@_compiled
+def _mat_mul(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
+    """``out = A·B`` for 3 × 3 matrices stored row-major in 9-vectors."""
+    for i in range(3):
+        for j in range(3):
+            out[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j]
+
+
+@_compiled
+def _mat_vec(A: np.ndarray, x0: float, x1: float, x2: float) -> tuple[float, float, float]:
+    return (A[0] * x0 + A[1] * x1 + A[2] * x2, A[3] * x0 + A[4] * x1 + A[5] * x2,
+            A[6] * x0 + A[7] * x1 + A[8] * x2)
+
+
+@_compiled
+def _mat_t_vec(A: np.ndarray, x0: float, x1: float, x2: float) -> tuple[float, float, float]:
+    return (A[0] * x0 + A[3] * x1 + A[6] * x2, A[1] * x0 + A[4] * x1 + A[7] * x2,
+            A[2] * x0 + A[5] * x1 + A[8] * x2)
+
+
+@_compiled
+def kinematics(tree_i: np.ndarray, tree_f: np.ndarray, root: int, q: np.ndarray, v: np.ndarray,
+               pose: np.ndarray, rel: np.ndarray, vel: np.ndarray) -> None:
+    """Every body's pose ``X_WB`` (``pose``), pose in its parent ``X_PB`` (``rel``) and spatial
+    velocity in its own frame (``vel``) from DART's generalised positions ``q`` and velocities
+    ``v``: the root joint's map (free: ``q = (log R_WB, p_WB)``, ``v = (w_WB_W, v_WB_W)``;
+    planar: translations along two axes then a rotation; weld: fixed), then down the tree
+    ``X_WC = X_WP·X_PJ·Q(q)`` and ``V_C = Ad(X_CP)·V_P + S·q̇`` (``S = (a, 0)`` revolute,
+    ``(0, a)`` prismatic, in the child frame)."""
+    P = pose[0]
+    if root == FREE:
+        _exp_rotation(q[0:3], P[0:9])
+        P[9], P[10], P[11] = q[3], q[4], q[5]
+        w0, w1, w2 = _mat_t_vec(P, v[0], v[1], v[2])
+        u0, u1, u2 = _mat_t_vec(P, v[3], v[4], v[5])
+    elif root == PLANAR:
+        t1, t2 = tree_f[0, 0:3], tree_f[0, 3:6]
+        _axis_rotation(tree_f[0, 12:15], q[2], P[0:9])
+        for i in range(3):
+            P[9 + i] = t1[i] * q[0] + t2[i] * q[1]
+        r = tree_f[0, 12:15]
+        w0, w1, w2 = _mat_t_vec(P, r[0] * v[2], r[1] * v[2], r[2] * v[2])
+        u0, u1, u2 = _mat_t_vec(P, t1[0] * v[0] + t2[0] * v[1], t1[1] * v[0] + t2[1] * v[1],
+                                t1[2] * v[0] + t2[2] * v[1])
+    else:
+        P[:] = tree_f[0, 0:12]
+        w0 = w1 = w2 = u0 = u1 = u2 = 0.0
+    rel[0, :] = P
+    vel[0, 0], vel[0, 1], vel[0, 2], vel[0, 3], vel[0, 4], vel[0, 5] = w0, w1, w2, u0, u1, u2
+    Q = np.empty(9)
+    for b in range(1, tree_i.shape[0]):
+        parent, kind, k = tree_i[b, 0], tree_i[b, 1], tree_i[b, 2]
+        f = tree_f[b]
+        a = f[12:15]
+        X = rel[b]
+        if kind == REVOLUTE:
+            _axis_rotation(a, q[k], Q)
+            _mat_mul(f[0:9], Q, X[0:9])
+            X[9], X[10], X[11] = f[9], f[10], f[11]
+        else:
+            X[0:9] = f[0:9]
+            d0, d1, d2 = _mat_vec(f[0:9], a[0] * q[k], a[1] * q[k], a[2] * q[k])
+            X[9], X[10], X[11] = f[9] + d0, f[10] + d1, f[11] + d2
+        Pp, Pc = pose[parent], pose[b]
+        _mat_mul(Pp[0:9], X[0:9], Pc[0:9])
+        d0, d1, d2 = _mat_vec(Pp[0:9], X[9], X[10], X[11])
+        Pc[9], Pc[10], Pc[11] = Pp[9] + d0, Pp[10] + d1, Pp[11] + d2
+        V = vel[parent]
+        p0, p1, p2 = X[9], X[10], X[11]
+        w0, w1, w2 = _mat_t_vec(X, V[0], V[1], V[2])
+        u0, u1, u2 = _mat_t_vec(X, V[3] + V[1] * p2 - V[2] * p1, V[4] + V[2] * p0 - V[0] * p2,
+                                V[5] + V[0] * p1 - V[1] * p0)
+        rate = v[k]
+        if kind == REVOLUTE:
+            w0, w1, w2 = w0 + a[0] * rate, w1 + a[1] * rate, w2 + a[2] * rate
+        else:
+            u0, u1, u2 = u0 + a[0] * rate, u1 + a[1] * rate, u2 + a[2] * rate
+        vel[b, 0], vel[b, 1], vel[b, 2], vel[b, 3], vel[b, 4], vel[b, 5] = w0, w1, w2, u0, u1, u2
+
+
+@_compiled
+def generalised_force(tree_i: np.ndarray, tree_f: np.ndarray, root: int, pose: np.ndarray,
+                      rel: np.ndarray, wrench: np.ndarray, tau: np.ndarray) -> None:
+    """``tau = Σ_b J_bᵀ·wrench_b`` (J_b the body Jacobian of body ``b``, as DART's
+    ``getJacobian``), by accumulating the wrenches from the leaves to the root: a joint takes the
+    component of its subtree's wrench along its motion, ``S·W``. ``wrench`` is overwritten by the
+    subtree sums."""
+    for b in range(tree_i.shape[0] - 1, 0, -1):
+        parent, kind, k = tree_i[b, 0], tree_i[b, 1], tree_i[b, 2]
+        a = tree_f[b, 12:15]
+        W = wrench[b]
+        if kind == REVOLUTE:
+            tau[k] = a[0] * W[0] + a[1] * W[1] + a[2] * W[2]
+        else:
+            tau[k] = a[0] * W[3] + a[1] * W[4] + a[2] * W[5]
+        X = rel[b]
+        f0, f1, f2 = _mat_vec(X, W[3], W[4], W[5])
+        m0, m1, m2 = _mat_vec(X, W[0], W[1], W[2])
+        p0, p1, p2 = X[9], X[10], X[11]
+        Wp = wrench[parent]
+        Wp[0] += m0 + p1 * f2 - p2 * f1
+        Wp[1] += m1 + p2 * f0 - p0 * f2
+        Wp[2] += m2 + p0 * f1 - p1 * f0
+        Wp[3] += f0
+        Wp[4] += f1
+        Wp[5] += f2
+    W = wrench[0]
+    if root == WELD:
+        return
+    P = pose[0]
+    m0, m1, m2 = _mat_vec(P, W[0], W[1], W[2])
+    f0, f1, f2 = _mat_vec(P, W[3], W[4], W[5])
+    if root == FREE:
+        tau[0], tau[1], tau[2], tau[3], tau[4], tau[5] = m0, m1, m2, f0, f1, f2
+    else:
+        t1, t2, r = tree_f[0, 0:3], tree_f[0, 3:6], tree_f[0, 12:15]
+        tau[0] = t1[0] * f0 + t1[1] * f1 + t1[2] * f2
+        tau[1] = t2[0] * f0 + t2[1] * f1 + t2[2] * f2
+        tau[2] = r[0] * m0 + r[1] * m1 + r[2] * m2
+
+
+# --- the per-step pass ----------------------------------------------------------------------------
+
+
+@_compiled
+def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f: np.ndarray,
+               nodes: np.ndarray, flags: np.ndarray, q: np.ndarray, v: np.ndarray,
+               row_in: np.ndarray, thrust: np.ndarray, pose: np.ndarray, rel: np.ndarray,
+               vel: np.ndarray, row_out: np.ndarray, wrench: np.ndarray, tau: np.ndarray) -> int:
+    """One step's loads: kinematics (unless ``flags[F_KINEMATICS_GIVEN]``), every strip row's
+    flow (and, unless ``flags[F_FLOW_ONLY]``, its α, table coefficients, increments, ground
+    effect and :func:`strip_row` load), the bodies' wrenches (thrust plus strips) and their
+    generalised force ``tau``. Returns the status bits :data:`NOT_FINITE` (a load or ``tau`` is
+    not finite) and :data:`BEYOND_QUASI_STEADY` (a row's ``|ω_y|c/2V`` exceeds the limit)."""
+    root = flags[F_ROOT]
+    if not flags[F_KINEMATICS_GIVEN]:
+        kinematics(tree_i, tree_f, root, q, v, pose, rel, vel)
+    air, downwash, increments = flags[F_AIR] != 0, flags[F_DOWNWASH] != 0, flags[F_INCREMENTS] != 0
+    ground, passive, flow_only = flags[F_GROUND] != 0, flags[F_PASSIVE] != 0, flags[F_FLOW_ONLY] != 0
+    status = 0
+    wrench[:, :] = thrust
+    for r in range(row_i.shape[0]):
+        b = row_i[r, 0]
+        g = row_f[r]
+        V6 = vel[b]
+        p0, p1, p2 = g[R_P], g[R_P + 1], g[R_P + 2]
+        # velocity of the strip centre relative to the body's air: v_B + w_B × p_BS
+        s0 = V6[3] + V6[1] * p2 - V6[2] * p1
+        s1 = V6[4] + V6[2] * p0 - V6[0] * p2
+        s2 = V6[5] + V6[0] * p1 - V6[1] * p0
+        if air:
+            s0, s1, s2 = s0 - row_in[r, 0], s1 - row_in[r, 1], s2 - row_in[r, 2]
+        vx = s0 * g[R_X] + s1 * g[R_X + 1] + s2 * g[R_X + 2]
+        vz = s0 * g[R_Z] + s1 * g[R_Z + 1] + s2 * g[R_Z + 2]
+        wy = V6[0] * g[R_Y] + V6[1] * g[R_Y + 1] + V6[2] * g[R_Y + 2]
+        out = row_out[r]
+        out[0], out[1], out[2] = vx, vz, wy
+        if flow_only:
+            continue
+        alpha, V, ux, uz = strip_flow(vx, vz, row_in[r, 3], downwash)
+        x = (alpha + math.pi) * g[R_INV_STEP]
+        if not x >= 0.0:  # α is NaN: the state is not finite
+            status |= NOT_FINITE
+            out[3:8] = math.nan
+            continue
+        i = min(int(x), row_i[r, 2])
+        j = row_i[r, 1] + i
+        frac = x - i
+        weight = g[R_WEIGHT]
+        cL = (nodes[0, j] + nodes[3, j] * frac) * weight
+        cD = (nodes[1, j] + nodes[4, j] * frac) * weight
+        cM = (nodes[2, j] + nodes[5, j] * frac) * weight
+        if increments:
+            cL += row_in[r, 4]
+            cD += row_in[r, 5]
+            cM += row_in[r, 6]
+        if ground:
+            cD = cD - g[R_DRAG_INDUCED] * cL * cL
+            cL = cL * g[R_LIFT_FACTOR]
+        chord = g[R_CHORD]
+        fx, fz, my = strip_row(alpha, V, ux, uz, cL, cD, cM, wy, chord, g[R_DAMPING],
+                               g[R_IMPLICIT], passive)
+        out[3], out[4], out[5], out[6], out[7] = alpha, V, fx, fz, my
+        if abs(wy) * chord > 2.0 * QUASI_STEADY_LIMIT * V:
+            status |= BEYOND_QUASI_STEADY
+        # the strip's force f = fx·x̂ + fz·ẑ at p, and its moment my·ŷ
+        f0 = fx * g[R_X] + fz * g[R_Z]
+        f1 = fx * g[R_X + 1] + fz * g[R_Z + 1]
+        f2 = fx * g[R_X + 2] + fz * g[R_Z + 2]
+        W = wrench[b]
+        W[0] += p1 * f2 - p2 * f1 + my * g[R_Y]
+        W[1] += p2 * f0 - p0 * f2 + my * g[R_Y + 1]
+        W[2] += p0 * f1 - p1 * f0 + my * g[R_Y + 2]
+        W[3] += f0
+        W[4] += f1
+        W[5] += f2
+    if flow_only:
+        return status
+    generalised_force(tree_i, tree_f, root, pose, rel, wrench, tau)
+    for k in range(tau.shape[0]):
+        if not math.isfinite(tau[k]):
+            status |= NOT_FINITE
+    return status
+
+
+@_compiled
+def within_limits(v: np.ndarray, inv_limit2: np.ndarray) -> bool:
+    """``Σ v_i²/limit_i² < 1`` (False for a NaN): the divergence check after every step."""
+    total = 0.0
+    for i in range(v.shape[0]):
+        total += v[i] * v[i] * inv_limit2[i]
+    return total < 1.0
