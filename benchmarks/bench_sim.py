@@ -9,10 +9,12 @@ Run::
 For each model, with 8 and with 1 spanwise strips per wing: the real-time factor (simulated time /
 wall time) of ``Simulation.step`` with every force element; the same skeleton stepped by bare DART
 (``World.step`` with no forces) in the same run; the overhead ratio (step with forces) / (bare DART
-step); and where the time of a step goes (the loads: body Jacobians, ``getVelocities`` and the
-numpy pass over the strips; handing them to DART as one generalised force). The machine's core
-count and load average are printed first: on a shared machine the figures are only comparable as
-ratios. The best of ``--repeat`` runs is reported (other processes share the machine).
+step); and where the time of a step goes: the loads (one ``getPositions``, one
+``getVelocities`` and the compiled pass of ``wingstudio.dynamics.kernel``: kinematics, every strip,
+``Σ Jᵀ·wrench``), of which the compiled pass alone; handing them to DART as one generalised force
+(``getForces``, ``setForces`` twice); the divergence check. The machine's core count and load
+average are printed first: on a shared machine the figures are only comparable as ratios. The best
+of ``--repeat`` runs is reported (other processes share the machine).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from benchlib import machine
 
-from wingstudio.dynamics import Simulation
+from wingstudio.dynamics import Simulation, kernel
 from wingstudio.dynamics.sampling import random_condition
 from wingstudio.model import Document
 
@@ -79,6 +81,21 @@ def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: in
                 sim._loads_valid = False
                 sim._compute_loads()
 
+        def pass_only(n: int, sim: Simulation = sim) -> None:
+            q, v = sim._skel.getPositions(), sim._skel.getVelocities()
+            bank = sim._bank
+            args = (sim._tree_i, sim._tree_f, bank.row_i, bank.row_f, bank.nodes, sim._flags, q, v,
+                    sim._row_in, sim._thrust, sim._pose, sim._rel, sim._vel, sim._row_out,
+                    sim._wrench, sim._tau)
+            strip_pass = kernel.strip_pass
+            for _ in range(n):
+                strip_pass(*args)
+
+        def check_only(n: int, sim: Simulation = sim) -> None:
+            skel, limits, within = sim._skel, sim._inv_limit2, kernel.within_limits
+            for _ in range(n):
+                within(skel.getVelocities(), limits)
+
         def apply_only(n: int, sim: Simulation = sim) -> None:
             for _ in range(n):
                 sim._restore_joint_forces(sim._apply_loads())
@@ -90,7 +107,8 @@ def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: in
         sim.step(u)
         t_loads = best_per_step(loads_only, steps, repeat, clock)
         t_apply = best_per_step(apply_only, steps, repeat, clock)  # loads stay valid: DART calls
-        n_bodies = len(sim._aero_bodies)
+        t_pass = best_per_step(pass_only, steps, repeat, clock)
+        t_check = best_per_step(check_only, steps, repeat, clock)
         rows = len(sim._bank.body)
         print(f"  n = {strips} strips per wing ({rows} strip rows)")
         print(f"    step with forces   {t_full * 1e6:7.1f} µs   real-time factor "
@@ -98,9 +116,11 @@ def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: in
         print(f"    bare DART step     {t_bare * 1e6:7.1f} µs   real-time factor "
               f"{sim.dt_s / t_bare:6.1f}×")
         print(f"    overhead ratio     {t_full / t_bare:7.2f}    (step with forces) / (bare step)")
-        print(f"    parts: velocities and loads {t_loads * 1e6:.1f} µs ({n_bodies} body Jacobians "
-              f"and one getVelocities, one numpy pass), generalised force in and out "
-              f"{t_apply * 1e6:.1f} µs (getForces, setForces twice)")
+        print(f"    parts: loads {t_loads * 1e6:.1f} µs (getPositions, getVelocities and the "
+              f"compiled pass over {len(sim.body_names)} bodies and {rows} rows, which alone takes "
+              f"{t_pass * 1e6:.1f} µs), generalised force in and out {t_apply * 1e6:.1f} µs "
+              f"(getForces, setForces twice), divergence check {t_check * 1e6:.1f} µs "
+              "(getVelocities, reused by the next step's loads)")
 
 
 def bench_random(path: Path, count: int, seconds: float) -> int:

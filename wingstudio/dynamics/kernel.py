@@ -68,7 +68,8 @@ FREE, PLANAR, WELD = 0, 1, 2
 # columns of row_f
 R_P, R_X, R_Y, R_Z = 0, 3, 6, 9
 R_CHORD, R_WEIGHT, R_DAMPING, R_IMPLICIT, R_INV_STEP, R_LIFT_FACTOR, R_DRAG_INDUCED = range(12, 19)
-ROW_F_COLUMNS = 19
+R_QS_CHECK = 19  # 1: the row's reduced pitch rate is checked against QUASI_STEADY_LIMIT
+ROW_F_COLUMNS = 20
 
 # flags of strip_pass
 F_ROOT, F_PASSIVE, F_AIR, F_DOWNWASH, F_INCREMENTS, F_GROUND, F_KINEMATICS_GIVEN, F_FLOW_ONLY = \
@@ -335,7 +336,8 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
     flow (and, unless ``flags[F_FLOW_ONLY]``, its α, table coefficients, increments, ground
     effect and :func:`strip_row` load), the bodies' wrenches (thrust plus strips) and their
     generalised force ``tau``. Returns the status bits :data:`NOT_FINITE` (a load or ``tau`` is
-    not finite) and :data:`BEYOND_QUASI_STEADY` (a row's ``|ω_y|c/2V`` exceeds the limit)."""
+    not finite) and :data:`BEYOND_QUASI_STEADY` (the ``|ω_y|c/2V`` of a row whose
+    ``R_QS_CHECK`` is set exceeds the limit)."""
     root = flags[F_ROOT]
     if not flags[F_KINEMATICS_GIVEN]:
         kinematics(tree_i, tree_f, root, q, v, pose, rel, vel)
@@ -385,7 +387,7 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
         fx, fz, my = strip_row(alpha, V, ux, uz, cL, cD, cM, wy, chord, g[R_DAMPING],
                                g[R_IMPLICIT], passive)
         out[3], out[4], out[5], out[6], out[7] = alpha, V, fx, fz, my
-        if abs(wy) * chord > 2.0 * QUASI_STEADY_LIMIT * V:
+        if g[R_QS_CHECK] != 0.0 and abs(wy) * chord > 2.0 * QUASI_STEADY_LIMIT * V:
             status |= BEYOND_QUASI_STEADY
         # the strip's force f = fx·x̂ + fz·ẑ at p, and its moment my·ŷ
         f0 = fx * g[R_X] + fz * g[R_Z]

@@ -536,11 +536,10 @@ class Simulation:
         tree_i[0] = (-1, kind, 0)
         for b, bn in enumerate(self._bodies):
             joint = bn.getParentJoint()
-            identity = [np.eye(4)] if b else [np.eye(4), np.eye(4)]
-            frames = [joint.getTransformFromChildBodyNode().matrix()] + (
-                [] if b else [joint.getTransformFromParentBodyNode().matrix()])
-            if kind != K.WELD and not all(np.array_equal(X, I) for X, I in
-                                          zip(frames, identity, strict=True)):
+            frames = [joint.getTransformFromChildBodyNode().matrix()]
+            if b == 0 and kind != K.WELD:
+                frames.append(joint.getTransformFromParentBodyNode().matrix())
+            if not all(np.array_equal(X, np.eye(4)) for X in frames):
                 raise SimulationError(f"link '{bn.getName()}': its joint frame is not the link "
                                       "frame, which the simulator's kinematics assume")
             if b == 0:
@@ -574,6 +573,8 @@ class Simulation:
         flags[K.F_INCREMENTS] = self._bank.has_controls
         flags[K.F_GROUND] = self._ground_effect
         self._flags = flags
+        for lo, hi in self._bank.ranges[:len(self.wings)]:  # the wings' own strips, not panels
+            self._bank.row_f[lo:hi, K.R_QS_CHECK] = 1.0
         self._flags_given = flags.copy()
         self._flags_given[K.F_KINEMATICS_GIVEN] = 1
         self._flags_flow = self._flags_given.copy()
@@ -905,6 +906,7 @@ class Simulation:
             worst = float(q_hat[lo:hi].max())
             if worst > QUASI_STEADY_LIMIT and name not in self._warned:
                 self._warned.add(name)
+                self._bank.row_f[lo:hi, self._kernel.R_QS_CHECK] = 0.0  # said once
                 self.warnings.append(
                     f"wing '{name}': reduced pitch rate ωc/2V = {worst:.2f} at t = "
                     f"{self.time_s:.3f} s exceeds {QUASI_STEADY_LIMIT}: the quasi-steady "

@@ -1,0 +1,131 @@
+"""The compiled per-step pass (wingstudio/dynamics/kernel.py) against DART: its kinematics along
+the joint tree give every body's pose and spatial velocity as DART's ``getWorldTransform`` and
+``getSpatialVelocity`` do, and its Jacobian-transpose map gives the generalised force
+``Σ J_bᵀ·W_b`` of DART's body Jacobians, on free, planar and welded roots with revolute
+(servoed and torque-driven) and prismatic joints; and the step's generalised force moves the
+aircraft as the same loads applied by DART as external body forces do."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_dyn_support import flat_plate, pose, wing
+
+from wingstudio.dynamics import ServoConfig, Simulation
+from wingstudio.dynamics import kernel as K
+from wingstudio.model.sim import InputChannel, SimBody, SimJoint, SimModel, SimWing
+
+TOLERANCE = 1e-12
+
+
+def chain() -> SimModel:
+    """A base with a tilted, offset revolute arm carrying a prismatic slider, and a second
+    revolute flap on the base: three joints, every kind below a root."""
+    inertia = np.diag([0.02, 0.03, 0.04])
+    bodies = [SimBody(name, mass, np.array([0.01, -0.02, 0.03]), inertia * mass)
+              for name, mass in (("base", 1.0), ("arm", 0.3), ("slider", 0.1), ("flap", 0.05))]
+    axis = np.array([0.3, 0.8, -0.2])
+    joints = [
+        SimJoint("shoulder", "revolute", "base", "arm", pose((0.4, 0.1, -0.05), (0.3, -0.2, 0.7)),
+                 axis / np.linalg.norm(axis), -1.0, 1.0, 10.0, math.inf, True),
+        SimJoint("slide", "prismatic", "arm", "slider", pose((0.0, 0.3, 0.02), (-0.4, 0.1, 0.2)),
+                 np.array([0.0, 0.6, 0.8]), -0.2, 0.2, 10.0, math.inf, False),
+        SimJoint("hinge", "revolute", "base", "flap", pose((-0.5, 0.0, 0.0)),
+                 np.array([0.0, 1.0, 0.0]), -0.6, 0.6, 10.0, math.inf, True),
+    ]
+    wings = [SimWing(wing(f"W_{b.name}", b.name, (0, 0, 0), 0.1, 0.4), b.name, pose())
+             for b in bodies]
+    inputs = [InputChannel("shoulder", "joint", "shoulder", -1.0, 1.0),
+              InputChannel("hinge", "joint", "hinge", -0.6, 0.6)]
+    return SimModel("chain", "base", bodies, joints, wings, [], inputs, Path("."))
+
+
+def simulation(root: str, servo: str = "servo") -> Simulation:
+    model = chain()
+    if root == "weld":
+        model = replace(model, fixed_base=True, X_WR=pose((0.2, -0.1, 1.0), (0.1, 0.2, -0.3)))
+    tables = {w.element.name: flat_plate(0.04) for w in model.wings}
+    return Simulation(model, planar=root == "planar", tables=tables, servo=ServoConfig(mode=servo))
+
+
+def random_state(sim: Simulation, rng: np.random.Generator, rotation_scale: float) -> None:
+    q = rng.normal(size=len(sim.position_names))
+    v = rng.normal(size=len(sim.position_names)) * 3.0
+    if not sim.planar and not sim.model.fixed_base:
+        q[:3] *= rotation_scale / np.linalg.norm(q[:3])  # the rotation vector's angle
+    state = sim.state
+    state.q, state.v = q, v
+    sim.set_state(state)
+
+
+def kinematics(sim: Simulation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    q, v = sim._skel.getPositions(), sim._skel.getVelocities()
+    pose_, rel, vel = (np.zeros((len(sim.body_names), n)) for n in (12, 12, 6))
+    K.kinematics(sim._tree_i, sim._tree_f, int(sim._tree_i[0, 1]), q, v, pose_, rel, vel)
+    return pose_, rel, vel
+
+
+CASES = [("free", "servo", 0.7), ("free", "torque", 3.0), ("free", "servo", 3e-7),
+         ("free", "servo", math.pi - 1e-9), ("planar", "servo", 1.0), ("weld", "torque", 1.0)]
+
+
+@pytest.mark.parametrize(("root", "servo", "angle"), CASES)
+def test_poses_and_spatial_velocities_are_darts(root: str, servo: str, angle: float) -> None:
+    sim = simulation(root, servo)
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        random_state(sim, rng, angle)
+        pose_, _, vel = kinematics(sim)
+        for b, bn in enumerate(sim._bodies):
+            X = bn.getWorldTransform().matrix()
+            np.testing.assert_allclose(pose_[b, :9].reshape(3, 3), X[:3, :3], rtol=0,
+                                       atol=TOLERANCE)
+            np.testing.assert_allclose(pose_[b, 9:], X[:3, 3], rtol=0, atol=TOLERANCE)
+            V = bn.getSpatialVelocity()
+            np.testing.assert_allclose(vel[b], V, rtol=0,
+                                       atol=TOLERANCE * max(1.0, np.abs(V).max()))
+
+
+@pytest.mark.parametrize(("root", "servo", "angle"), CASES)
+def test_generalised_force_is_the_sum_of_body_jacobian_transposes(root: str, servo: str,
+                                                                   angle: float) -> None:
+    sim = simulation(root, servo)
+    rng = np.random.default_rng(12)
+    for _ in range(5):
+        random_state(sim, rng, angle)
+        pose_, rel, _ = kinematics(sim)
+        W = rng.normal(size=(len(sim.body_names), 6)) * 10.0  # (m_B, f_B) as DART orders them
+        expected = sum(sim._skel.getJacobian(bn).T @ W[b] for b, bn in enumerate(sim._bodies))
+        tau = np.zeros(len(sim.position_names))
+        K.generalised_force(sim._tree_i, sim._tree_f, int(sim._tree_i[0, 1]), pose_, rel,
+                            W.copy(), tau)
+        np.testing.assert_allclose(tau, expected, rtol=0,
+                                   atol=TOLERANCE * max(1.0, np.abs(expected).max()))
+
+
+@pytest.mark.parametrize("root", ["free", "planar", "weld"])
+def test_a_step_moves_as_darts_external_forces_do(root: str) -> None:
+    """The step's loads as one generalised force against the same per-body wrenches handed to
+    DART as external forces (``setExtForce``/``setExtTorque``), from the same state."""
+    sim = simulation(root)
+    rng = np.random.default_rng(13)
+    random_state(sim, rng, 0.9)
+    start = sim.state
+    sim.step()
+    with_pass = sim.state.vector()
+    sim.set_state(start)
+    sim._compute_loads()
+    forces, moments = sim._bank.forces_B(sim._strip_load), sim._bank.moments_B(sim._strip_load)
+    for b, bn in enumerate(sim._bodies):
+        rows = sim._bank.body == b
+        f = forces[rows]
+        m = (np.cross(sim._bank.p_BS[rows], f) + moments[rows]).sum(axis=0)
+        bn.setExtForce(f.sum(axis=0), np.zeros(3), True, True)
+        bn.setExtTorque(m, True)
+    sim._world.step(False)
+    sim._skel.clearExternalForces()
+    np.testing.assert_allclose(sim.state.vector(), with_pass, rtol=0, atol=1e-12)
