@@ -65,9 +65,8 @@ def test_tumbling_testwing_gains_no_energy_in_10_s_and_the_single_point_model_do
 
 
 def test_energy_audit_on_200_random_passive_starts(testwing) -> None:
-    """200 random passive starts over three models (one and two bodies, a servo holding):
-    E(t) ≤ E(0) within the integrator's error; 0.5 s each, 5 s on the first of each model (the
-    first half second holds the fast transients; a longer run only glides down)."""
+    """200 random passive starts over three models (one and two bodies, a servo holding), 5 s
+    each (issue 11's audit): E(t) ≤ E(0) within the integrator's error."""
     sample_glider = Document.load(Path(__file__).parents[1] / "sample_models" / "glider" /
                                   "glider.urdf")
     sims = [testwing, Simulation(glider(), tables=glider_tables()), Simulation(sample_glider)]
@@ -78,7 +77,7 @@ def test_energy_audit_on_200_random_passive_starts(testwing) -> None:
         state, u = passive_start(sim, rng)
         sim.set_input(u)
         sim.reset(state)
-        worst.append(energy_rise(sim, 5.0 if k < len(sims) else 0.5))
+        worst.append(energy_rise(sim, 5.0))
     assert max(worst) <= TOLERANCE_J, f"start {int(np.argmax(worst))} gained {max(worst):.3g} J"
 
 
