@@ -129,3 +129,30 @@ def test_a_step_moves_as_darts_external_forces_do(root: str) -> None:
     sim._world.step(False)
     sim._skel.clearExternalForces()
     np.testing.assert_allclose(sim.state.vector(), with_pass, rtol=0, atol=1e-12)
+
+
+def test_compiled_code_is_cached_where_the_package_and_home_are_not_writable(tmp_path) -> None:
+    """An installed, read-only package (its ``__pycache__`` cannot be made) and an unwritable
+    home: the compiled code goes to ``wingstudio-numba-<uid>`` in the temporary directory."""
+    import os
+    import subprocess
+    import sys
+
+    package = tmp_path / "readonly"
+    package.mkdir()
+    (package / "__pycache__").write_text("not a directory")  # so no cache can be made next to it
+    (package / "tiny.py").write_text(
+        "from wingstudio.dynamics.kernel import _compiled\n\n"
+        "@_compiled\ndef twice(x):\n    return 2.0 * x\n\n"
+        "print(twice(1.5))\n")
+    temp = tmp_path / "tmp"
+    temp.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env.update(HOME="/dev/null/home", XDG_CACHE_HOME="/dev/null/cache", TMPDIR=str(temp),
+               PYTHONPATH=os.pathsep.join([str(package), *sys.path]))
+    done = subprocess.run([sys.executable, "-c", "import tiny"], env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "3.0"
+    cached = list(temp.glob("wingstudio-numba-*/**/tiny.twice-*.nbi"))
+    assert cached, sorted(str(p) for p in temp.rglob("*"))
