@@ -1,4 +1,5 @@
-"""Flight dynamics on DART: per-element forces (pure numpy), world builder, simulation, recorder.
+"""Flight dynamics on DART: per-element forces (pure functions), world builder, simulation
+(its per-step pass compiled by numba in ``kernel``), recorder.
 
 The names are imported on first use (PEP 562), so that ``wingstudio.dynamics.cli`` registers the
 ``simulate`` options without loading DART.

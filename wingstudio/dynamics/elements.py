@@ -2,9 +2,10 @@
 
 Each element knows its body, its frame ``X_BE`` in that body, its table or scale factors, its
 input, and its column of the control-affine map ``B(q)``. The aerodynamic formula is
-:func:`strip_load` (the only copy: :func:`wingstudio.dynamics.forces.wing_load` calls it); the
-simulator evaluates it once per step for every strip of every wing on every body in one numpy pass
-through a :class:`StripBank`.
+:func:`strip_load` (the only copy: :func:`wingstudio.dynamics.forces.wing_load` calls it), written
+once as the compiled :func:`wingstudio.dynamics.kernel.strip_row`; the simulator evaluates that
+once per step for every strip of every wing on every body in one compiled pass over a
+:class:`StripBank`.
 
 Frames and signs as ``docs/aero-model.md`` §4 (x forward, y left, z up; a positive rotation about
 +y pitches nose *down*; positive C_m is nose up). A strip frame S is its wing's frame W moved along

@@ -1,4 +1,4 @@
-"""Per-element forces, as pure numpy functions (no DART): wings, control surfaces, thrust, wind.
+"""Per-element forces, as pure functions (no DART): wings, control surfaces, thrust, wind.
 
 ``wing_load`` is ``docs/aero-model.md`` §4 for whole wings at one point; it calls the one formula,
 :func:`wingstudio.dynamics.elements.strip_load`, which the simulator evaluates for every strip.

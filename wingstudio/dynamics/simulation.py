@@ -579,6 +579,15 @@ class Simulation:
         self._flags_given[K.F_KINEMATICS_GIVEN] = 1
         self._flags_flow = self._flags_given.copy()
         self._flags_flow[K.F_FLOW_ONLY] = 1
+        constants = (self._tree_i, self._tree_f, self._bank.row_i, self._bank.row_f,
+                     self._bank.nodes)
+        self._pass_fast = (*constants, self._flags)
+        self._pass_given = (*constants, self._flags_given)
+        self._pass_flow = (*constants, self._flags_flow)
+        self._pass_buffers = (self._row_in, self._thrust, self._pose, self._rel, self._vel,
+                              self._row_out, self._wrench, self._tau)
+        self._strip_pass = K.strip_pass
+        self._has_wings = bool(self._bank.wings)
         self._before_pass = bool(self._needs_air or self._ground_effect or self._downwash
                                  or self._bank.has_controls)
         self._loaded = bool(self._bank.wings or self.thrusters)
@@ -841,27 +850,32 @@ class Simulation:
             self._generalised_force = None
             self._loads_valid = True
             return
-        K = self._kernel
         q = self._skel.getPositions()
-        v = self._v_next if self._v_next is not None else self._skel.getVelocities()
-        self._v_next = None
-        flags = self._flags
+        v = self._v_next
+        if v is None:
+            v = self._skel.getVelocities()
+        else:
+            self._v_next = None
         if self._before_pass:
             self._prepare_pass(q, v)
-            flags = self._flags_given
-        status = K.strip_pass(self._tree_i, self._tree_f, self._bank.row_i, self._bank.row_f,
-                              self._bank.nodes, flags, q, v, self._row_in, self._thrust,
-                              self._pose, self._rel, self._vel, self._row_out, self._wrench,
-                              self._tau)
-        self._have_loads = bool(self._bank.wings)
+            status = self._strip_pass(*self._pass_given, q, v, *self._pass_buffers)
+        else:
+            status = self._strip_pass(*self._pass_fast, q, v, *self._pass_buffers)
+        self._have_loads = self._has_wings
+        self._generalised_force = self._tau
+        if status:
+            self._pass_status(status)
+        self._loads_valid = True
+
+    def _pass_status(self, status: int) -> None:
+        """Act on the status bits of a pass: a load that is not finite stops the run, a wing
+        beyond the quasi-steady range is said once."""
+        K = self._kernel
         if status & K.NOT_FINITE:
             self._raise_bad_load(self._strip_load)
-        self._generalised_force = self._tau
-        if status & K.BEYOND_QUASI_STEADY:
-            load = self._strip_load
-            if load is not None:
-                self._warn_quasi_steady(load.q_hat)
-        self._loads_valid = True
+        load = self._strip_load
+        if status & K.BEYOND_QUASI_STEADY and load is not None:
+            self._warn_quasi_steady(load.q_hat)
 
     def _prepare_pass(self, q: np.ndarray, v: np.ndarray) -> None:
         """The kinematics, then the per-row inputs that need them: the air at every strip
@@ -876,9 +890,7 @@ class Simulation:
             self._apply_ground_effect()
         if not (self._downwash or self._bank.has_controls):
             return
-        K.strip_pass(self._tree_i, self._tree_f, self._bank.row_i, self._bank.row_f,
-                     self._bank.nodes, self._flags_flow, q, v, self._row_in, self._thrust,
-                     self._pose, self._rel, self._vel, self._row_out, self._wrench, self._tau)
+        self._strip_pass(*self._pass_flow, q, v, *self._pass_buffers)
         vx = np.ascontiguousarray(self._row_out[:, 0])
         vz = np.ascontiguousarray(self._row_out[:, 1])
         if self._downwash:
