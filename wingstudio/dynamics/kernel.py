@@ -252,21 +252,20 @@ def kinematics(tree_i: np.ndarray, tree_f: np.ndarray, root: int, q: np.ndarray,
         w0 = w1 = w2 = u0 = u1 = u2 = 0.0
     rel[0, :] = P
     vel[0, 0], vel[0, 1], vel[0, 2], vel[0, 3], vel[0, 4], vel[0, 5] = w0, w1, w2, u0, u1, u2
-    Q = np.empty(9)
     for b in range(1, tree_i.shape[0]):
         parent, kind, k = tree_i[b, 0], tree_i[b, 1], tree_i[b, 2]
         f = tree_f[b]
         a = f[12:15]
-        X = rel[b]
+        X, Pc = rel[b], pose[b]
         if kind == REVOLUTE:
-            _axis_rotation(a, q[k], Q)
-            _mat_mul(f[0:9], Q, X[0:9])
+            _axis_rotation(a, q[k], Pc)  # Q(q), in the row that takes X_WC below
+            _mat_mul(f[0:9], Pc, X[0:9])
             X[9], X[10], X[11] = f[9], f[10], f[11]
         else:
             X[0:9] = f[0:9]
             d0, d1, d2 = _mat_vec(f[0:9], a[0] * q[k], a[1] * q[k], a[2] * q[k])
             X[9], X[10], X[11] = f[9] + d0, f[10] + d1, f[11] + d2
-        Pp, Pc = pose[parent], pose[b]
+        Pp = pose[parent]
         _mat_mul(Pp[0:9], X[0:9], Pc[0:9])
         d0, d1, d2 = _mat_vec(Pp[0:9], X[9], X[10], X[11])
         Pc[9], Pc[10], Pc[11] = Pp[9] + d0, Pp[10] + d1, Pp[11] + d2
