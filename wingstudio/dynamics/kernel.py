@@ -36,7 +36,7 @@ import math
 import os
 import tempfile
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 import numba
 import numpy as np
@@ -89,10 +89,11 @@ def _compiled(fn: F) -> F:
     """``numba.njit(cache=True)``; numba looks for a writable cache next to the source, then in
     the user cache directory, and raises if neither is: then a private temporary directory."""
     try:
-        return numba.njit(cache=True)(fn)  # type: ignore[no-any-return]
+        return cast(F, numba.njit(cache=True)(fn))
     except RuntimeError:  # "cannot cache function ...: no locator available"
-        numba.config.CACHE_DIR = _fallback_cache_dir()
-        return numba.njit(cache=True)(fn)  # type: ignore[no-any-return]
+        config: Any = numba.config
+        config.CACHE_DIR = _fallback_cache_dir()
+        return cast(F, numba.njit(cache=True)(fn))
 
 
 # --- the strip formula (docs/aero-model.md §4; elements module docstring) -----------------------
