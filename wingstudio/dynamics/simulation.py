@@ -336,8 +336,11 @@ class Simulation:
         self.warnings: list[str] = []
         """Warnings of this run: where the quasi-steady aerodynamics left their validity."""
         self._warned: set[str] = set()
-        from . import kernel
-
+        try:
+            from . import kernel
+        except ModuleNotFoundError as exc:
+            raise SimulationError(f"the simulator needs {exc.name}, a dependency of wingstudio "
+                                  "that is not installed here: pip install 'numba>=0.60'") from exc
         self._kernel = kernel
         self._build_surfaces(tables or {})
         self._build_thrusters()
