@@ -3,8 +3,9 @@ formula, the coefficient tables, and the Jacobian-transpose map of the loads to 
 force.
 
 This module holds the aerodynamic formula of :func:`wingstudio.dynamics.elements.strip_load` (the
-only copy: ``strip_load`` calls :func:`strip_forces_array`, and the per-step pass
-:func:`strip_pass` calls the same scalar :func:`strip_row` for every strip). It imports numba, so
+only copy: ``strip_load`` calls :func:`strip_flow_array` and :func:`strip_forces_array`, and the
+per-step pass :func:`strip_pass` calls the same scalar :func:`strip_flow` and :func:`strip_row`
+for every strip). It imports numba, so
 it is imported lazily: by the first ``strip_load`` call or ``Simulation``, never by ``wingstudio
 --help``. Compiled code is cached on disk (numba's ``cache=True``): next to this file when that is
 writable, else in the user's cache directory (numba's own fallback), else in a ``wingstudio-numba``
@@ -45,13 +46,15 @@ from .elements import QUASI_STEADY_LIMIT  # elements imports this module lazily:
 
 __all__ = [
     "FLAG_COUNT",
+    "FREE",
     "PLANAR",
     "PRISMATIC",
     "REVOLUTE",
     "ROW_F_COLUMNS",
     "WELD",
-    "FREE",
+    "generalised_force",
     "kinematics",
+    "strip_flow",
     "strip_flow_array",
     "strip_forces_array",
     "strip_pass",
@@ -60,7 +63,6 @@ __all__ = [
 ]
 
 F = TypeVar("F", bound=Callable[..., Any])
-
 
 REVOLUTE, PRISMATIC = 0, 1
 FREE, PLANAR, WELD = 0, 1, 2
@@ -128,7 +130,8 @@ def strip_row(alpha: float, V: float, vx: float, vz: float, cL: float, cD: float
     V2 = V * V
     if not passive:
         return -V * (cL * vz + cD * vx), V * (cL * vx - cD * vz), -cM * V2
-    cN = cL * math.cos(alpha) + cD * math.sin(alpha)
+    # cN = cL·cos α + cD·sin α, with (cos α, sin α) = (vx, −vz)/V (strip_flow's α and vx, vz)
+    cN = (cL * vx - cD * vz) / V if V > 0.0 else cL * math.cos(alpha) + cD * math.sin(alpha)
     # cM/cN, 0 where the normal force vanishes (the couple then carries all of cM); clipped to
     # the chord (a NaN stays NaN)
     lever = cM * cN / (cN * cN + 1e-300)
