@@ -156,3 +156,18 @@ def test_compiled_code_is_cached_where_the_package_and_home_are_not_writable(tmp
     assert done.stdout.strip() == "3.0"
     cached = list(temp.glob("wingstudio-numba-*/**/tiny.twice-*.nbi"))
     assert cached, sorted(str(p) for p in temp.rglob("*"))
+
+
+@pytest.mark.parametrize("args", [["--help"], ["simulate", "--help"]])
+def test_the_command_line_help_does_not_import_numba(args: list[str]) -> None:
+    """numba is imported by the first ``Simulation`` or ``strip_load``, not by ``wingstudio``'s
+    help (its import alone takes about half a second)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom wingstudio.cli import main\ntry:\n    main(sys.argv[1:])\n"
+            "except SystemExit:\n    pass\nprint('numba' in sys.modules)\n")
+    done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "False"
