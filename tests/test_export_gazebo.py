@@ -14,6 +14,7 @@ from lxml import etree
 from wingstudio.export.gazebo import export_gazebo, plugin_force
 from wingstudio.flight import aircraft_setup
 from wingstudio.model import Document
+from wingstudio.model.kinematics import tree_poses
 from wingstudio.model.views import matrix_rpy, rpy_matrix
 
 
@@ -49,7 +50,12 @@ def test_fit_error_is_printed_per_surface_and_plate_fits_are_poor_where_the_line
     doc = Document.load(SAMPLE_GLIDER)
     _, fits, _ = export_gazebo(doc, tmp_path / "out")
     config, _ = aircraft_setup(doc)
-    pitch_urdf = {w.element.name: matrix_rpy(w.X_BW[:3, :3])[1] for w in doc.simulation_view().wings}
+    view = doc.simulation_view()
+    X_RB = tree_poses([b.name for b in view.bodies], {j.child: (j.parent, j.X_PJ) for j in view.joints})
+    # each surface's URDF pitch in the root's frame at zero joint angles (a tail's incidence may sit
+    # in its hinge's origin)
+    pitch_urdf = {w.element.name: matrix_rpy(X_RB[w.body][:3, :3] @ w.X_BW[:3, :3])[1]
+                  for w in view.wings}
     for fit in fits:
         line = fit.error_line()
         assert line.startswith(fit.surface) and "CL RMS" in line and "CD RMS" in line
