@@ -190,3 +190,26 @@ def test_tvlqr_flies_the_plan_in_3d_and_raises_the_perch_share(perch_plans) -> N
     open_share, _ = monte_carlo(dyn, plan, 12, None, seed=3)
     closed_share, _ = monte_carlo(dyn, plan, 12, gains, seed=3)
     assert closed_share > open_share and closed_share >= 0.75, (open_share, closed_share)
+
+
+def test_the_sample_glider_ends_as_fast_as_dynamic_similarity_says(perch_plans) -> None:
+    """The sample glider's plan ends above the 2.5 m/s of the perching criterion because its
+    wing loading is 41 % above Drake's glider's: at the same angles (the same coefficients) speeds
+    scale as √(W/S), and Drake's plan's final speed carried over that way is the sample's within
+    5 %. With the criterion's speed carried over the same way (2.5 m/s → 2.96 m/s; distance and
+    pitch as the issue's), TVLQR perches more often than the open-loop plan from 12 perturbed
+    starts (fixed seed)."""
+    from wingstudio.plan import similar_speed_mps
+
+    (drake, drake_plan), (dyn, plan) = perch_plans["drake"], perch_plans["sample"]
+
+    def speed(p) -> float:
+        x = dict(zip(p.state_names, p.states[-1], strict=True))
+        return math.hypot(x["vx"], x["vz"])
+
+    assert speed(plan) > 2.5
+    assert similar_speed_mps(speed(drake_plan), drake, dyn) == pytest.approx(speed(plan), rel=0.05)
+    criterion = similar_speed_mps(2.5, drake, dyn)
+    open_share, _ = monte_carlo(dyn, plan, 12, None, seed=3, speed_max_mps=criterion)
+    closed_share, _ = monte_carlo(dyn, plan, 12, tvlqr(dyn, plan), seed=3, speed_max_mps=criterion)
+    assert closed_share > open_share, (open_share, closed_share)

@@ -67,8 +67,11 @@ compute = ["trim"]
 
 
 def table(rows: list[dict]) -> dict[int, dict]:
-    """Rows by run without the bookkeeping columns (worker, timings, cache counts)."""
-    return {r["run"]: {k: v for k, v in r.items() if k not in BOOKKEEPING and k != "_now"} for r in rows}
+    """Rows by run without the bookkeeping columns (worker, timings, cache counts); NaN (a
+    metric with no value, e.g. the glide ratio of a flight that climbed) as the text "nan", so
+    that two tables read from two files compare equal."""
+    return {r["run"]: {k: "nan" if isinstance(v, float) and math.isnan(v) else v
+                       for k, v in r.items() if k not in BOOKKEEPING and k != "_now"} for r in rows}
 
 
 # --- the study file ----------------------------------------------------------------------------
@@ -116,7 +119,7 @@ def test_bad_study_files_are_refused_naming_the_key(tmp_path, capsys, body, key,
 def test_the_bundled_studies_load_and_design_as_written() -> None:
     cg = load_study(STUDIES / "glider_cg_sweep.toml")
     shifts = [v["cg_shift_m"] for v in cg.variants]
-    assert len(shifts) == 11 and shifts[0] == pytest.approx(-0.085) and shifts[-1] == pytest.approx(-0.035)
+    assert len(shifts) == 11 and shifts[0] == pytest.approx(-0.045) and shifts[-1] == pytest.approx(0.005)
     grid = load_study(STUDIES / "plane_tail_incidence.toml")
     assert len(grid.variants) == 4 * 5 and len(grid.variables[1].targets) == 2
     assert {(v["tail_span_m"], v["wing_pitch_rad"]) for v in grid.variants} == {
@@ -152,9 +155,10 @@ range = [-0.01, 0.01]
 
 def test_cg_sweep_finds_the_neutral_point_of_wingstudio_trim(tmp_path, capsys) -> None:
     """The CG where a real root of the trimmed glider's longitudinal motion crosses zero (from
-    DART's dynamics, linearised) is the neutral point `wingstudio trim` prints for the same
-    tables (per-wing, no downwash: what the study flies; it does not yet go through the
-    configuration factory), within 1 % of the mean chord."""
+    DART's dynamics, linearised, of the aircraft `aircraft_simulation` builds: configured tables
+    and the downwash with its lag) is the neutral point `wingstudio trim` prints as flown with
+    the downwash (the static-margin formula on the same configuration), within 1 % of the mean
+    chord."""
     shutil.copy(STUDIES / "glider_cg_sweep.toml", tmp_path / "cg.toml")
     text = (tmp_path / "cg.toml").read_text().replace('"../glider/glider.urdf"', f'"{GLIDER}"')
     (tmp_path / "cg.toml").write_text(text)
@@ -163,7 +167,8 @@ def test_cg_sweep_finds_the_neutral_point_of_wingstudio_trim(tmp_path, capsys) -
     (x_boundary,) = stability_boundary(report.rows)
     assert main(["trim", GLIDER, "--speed", "12"]) == 0
     printed = capsys.readouterr().out
-    x_np = float(re.search(r"x = ([-+.\d]+) m \(per-wing tables, no downwash\)", printed).group(1))
+    x_np = float(re.search(r"neutral point x = ([-+.\d]+) m as flown with the downwash",
+                           printed).group(1))
     c_ref = float(re.search(r"c_ref ([.\d]+) m", printed).group(1))
     assert abs(x_boundary - x_np) < 0.01 * c_ref
     stable = [r for r in report.rows if r["x_cg_m"] > x_boundary]
@@ -172,15 +177,16 @@ def test_cg_sweep_finds_the_neutral_point_of_wingstudio_trim(tmp_path, capsys) -
 
 def test_simulation_metrics_match_a_recorded_flight(tmp_path) -> None:
     """A study's simulate metrics are those of `wingstudio simulate`'s summary of the same flight."""
-    from wingstudio.dynamics import Recorder, Simulation
+    from wingstudio.dynamics import Recorder
     from wingstudio.dynamics.cli import summarise
+    from wingstudio.flight import aircraft_simulation
     from wingstudio.model import Document
 
     path = write_study(tmp_path, LAUNCHES.replace("samples = 6", "samples = 1"))
     study = load_study(path)
     (row,) = run_study(study, local=True).rows
     values = study.variants[0]
-    sim = Simulation(Document.load(GLIDER), planar=True)
+    sim = aircraft_simulation(Document.load(GLIDER), planar=True)  # what `simulate` flies
     sim.set_input({"elevator_joint": 0.1})
     sim.reset(sim.initial_state(speed_mps=values["speed"],
                                 w_WB_W_radps=(0, math.radians(values["pitch_rate"]), 0)))
@@ -209,18 +215,20 @@ compute = ["trim"]
 
 
 def test_the_cache_is_hit_for_every_variant_whose_wings_did_not_change(tmp_path) -> None:
-    """Two elevator chords × two CG positions: 3 distinct wings (the main wing, two elevators)
-    are built once each, every other look-up is a hit; a second run builds nothing."""
+    """Two elevator chords × two CG positions on the configured aircraft: the configuration
+    analysis gives the main wing other figures (its share of the lift) with the other elevator,
+    so 4 distinct tables (a wing and an elevator per chord) are built once each; the CG moves no
+    surface, so every other look-up is a hit; a second run builds nothing."""
     path = write_study(tmp_path, CHORDS_BY_CG)
     options = {"cache_dir": str(tmp_path / "cache")}
     study = load_study(path)
     first = run_study(study, local=True, table_options=options)
     assert first.count("ok") == 4
-    assert first.table_counts == {"reused": 5, "cached": 0, "built": 3}
-    assert [r["tables_built"] for r in first.rows] == [2, 0, 1, 0]
+    assert first.table_counts == {"reused": 4, "cached": 0, "built": 4}
+    assert [r["tables_built"] for r in first.rows] == [2, 0, 2, 0]
     study.results_path.unlink()
     second = run_study(study, local=True, table_options=options)
-    assert second.table_counts == {"reused": 5, "cached": 3, "built": 0}
+    assert second.table_counts == {"reused": 4, "cached": 4, "built": 0}
     assert table(second.rows) == table(first.rows)
 
 
@@ -230,13 +238,13 @@ def test_the_cache_is_hit_for_every_variant_whose_wings_did_not_change(tmp_path)
 @pytest.mark.ray
 def test_on_ray_each_distinct_wing_is_built_once_before_the_runs(tmp_path, local_ray) -> None:
     """Two workers starting together on the same new wing would both build it: the runner builds
-    the study's 3 distinct wings once, and every worker look-up is a cache hit."""
+    the study's 4 distinct configured tables once, and every worker look-up is a cache hit."""
     path = write_study(tmp_path, CHORDS_BY_CG)
     report = run_study(load_study(path), table_options={"cache_dir": str(tmp_path / "cache")})
     assert report.count("ok") == 4 and report.workers == 2
-    assert report.prebuilt == {"distinct": 3, "built": 3}
+    assert report.prebuilt == {"distinct": 4, "built": 4}
     assert report.table_counts["built"] == 0
-    assert len(list((tmp_path / "cache" / "tables").glob("*.npy"))) == 3
+    assert len(list((tmp_path / "cache" / "tables").glob("*.npy"))) == 4
 
 
 @pytest.mark.ray

@@ -18,6 +18,7 @@ from .configuration import (
     aircraft_simulation,
     configuration,
     configured_tables,
+    configured_wing_specs,
     lowest_level_speed,
 )
 from .linear import (
@@ -49,6 +50,7 @@ __all__ = [
     "body_poses",
     "configuration",
     "configured_tables",
+    "configured_wing_specs",
     "lateral_modes",
     "linearise",
     "lowest_level_speed",

@@ -34,7 +34,7 @@ from wingstudio.model import Document, SimModel
 from .mass import body_poses, mass_properties
 
 __all__ = ["aircraft_setup", "aircraft_simulation", "configuration", "configured_tables",
-           "lowest_level_speed"]
+           "configured_wing_specs", "lowest_level_speed"]
 
 _SETUP_CACHE: dict[str, tuple[Configuration, dict[str, CoefficientTable]]] = {}
 _SETUP_CACHE_SIZE = 16
@@ -65,12 +65,20 @@ def configured_tables(
     ``config.downwash`` (see :func:`wingstudio.aero.configuration.configured_specs`)."""
     sim = _sim(model)
     config = config or configuration(sim)
+    specs = configured_wing_specs(sim, config, simulator_downwash)
+    return config, build_tables(list(specs.values()), **table_options)
+
+
+def configured_wing_specs(model: Document | SimModel, config: Configuration,
+                          simulator_downwash: bool = False) -> dict[str, WingSpec]:
+    """Each wing's ``WingSpec`` (by element name) with ``config``'s finite-wing figures: what
+    :func:`configured_tables` builds (for a caller that keeps its own tables by content)."""
+    sim = _sim(model)
     specs = {
         w.element.name: WingSpec.from_wing(w.element, sim.base_dir, sim.allow_outside)
         for w in sim.wings
     }
-    specs = configured_specs(config, specs, simulator_downwash)
-    return config, build_tables(list(specs.values()), **table_options)
+    return configured_specs(config, specs, simulator_downwash)
 
 
 def aircraft_setup(model: Document | SimModel, avl: bool = True, **table_options: Any
@@ -92,6 +100,7 @@ def aircraft_setup(model: Document | SimModel, avl: bool = True, **table_options
 
 def aircraft_simulation(model: Document | SimModel, planar: bool = False, *,
                         tables: Mapping[str, object] | None = None, avl: bool = True,
+                        setup: tuple[Configuration, Mapping[str, object]] | None = None,
                         **simulation_options: Any) -> Simulation:
     """The aircraft's :class:`~wingstudio.dynamics.Simulation` with its configuration analysis
     (:func:`aircraft_setup`): configured tables, downwash with its transport lag, spanwise
@@ -100,10 +109,12 @@ def aircraft_simulation(model: Document | SimModel, planar: bool = False, *,
     (``dt``, ``strips``, ``atmosphere``, ``ground``, ``propwash``, ``servo``...; giving
     ``downwash``, ``span_loading`` or ``controls`` overrides the configuration's, ``{}`` switches
     one off); ``avl=False`` flies the per-wing fallback. Raises ``AeroInputError`` for a
-    configuration no analysis can run on."""
+    configuration no analysis can run on. ``setup`` is a ``(configuration, tables)`` pair made
+    already (as :func:`aircraft_setup` makes it: a study keeps its tables by content), flown
+    instead of this process's cached one."""
     if not _sim(model).wings:  # nothing to analyse: a thrust stand, a bare multibody
         return Simulation(_sim(model), planar=planar, tables=tables, **simulation_options)
-    config, configured = aircraft_setup(model, avl=avl)
+    config, configured = setup or aircraft_setup(model, avl=avl)
     options: dict[str, Any] = {"downwash": config.downwash, "span_loading": config.span_loading,
                                "controls": config.controls, **simulation_options}
     sim = Simulation(_sim(model), planar=planar, tables={**configured, **(tables or {})},

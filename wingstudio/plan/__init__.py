@@ -16,7 +16,16 @@ Example::
 
 from .collocation import Cancelled, Plan, PlanError, Transcription, solve
 from .dynamics import DynamicsSample, PlanarDynamics
-from .fly import TVLQR, FlightResult, fly, monte_carlo, perched, tvlqr
+from .fly import (
+    TVLQR,
+    FlightResult,
+    fly,
+    monte_carlo,
+    perched,
+    similar_speed_mps,
+    tvlqr,
+    wing_loading_Npm2,
+)
 from .problem import BUNDLED_PROBLEMS, PlanInputError, Problem, bundled_problem, load_problem
 
 __all__ = [
@@ -36,6 +45,8 @@ __all__ = [
     "load_problem",
     "monte_carlo",
     "perched",
+    "similar_speed_mps",
     "solve",
     "tvlqr",
+    "wing_loading_Npm2",
 ]

@@ -20,12 +20,14 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from wingstudio.dynamics import Recorder, Simulation, State
+from wingstudio.dynamics.world import GRAVITY_MPS2
+from wingstudio.flight import mass_properties
 
 from .collocation import Plan
 from .dynamics import PlanarDynamics
 
 __all__ = ["FlightResult", "TVLQR", "fly", "measure", "monte_carlo", "perched", "policy",
-           "start_state", "tvlqr"]
+           "similar_speed_mps", "start_state", "tvlqr", "wing_loading_Npm2"]
 
 
 @dataclass
@@ -192,11 +194,26 @@ def perched(result: FlightResult, within_m: float = 0.1, pitch_min_rad: float = 
             and result.speed_mps <= speed_max_mps)
 
 
+def wing_loading_Npm2(dyn: PlanarDynamics) -> float:
+    """The aircraft's weight over the summed planform area of its wings (N/m²)."""
+    area_m2 = float(sum(w.element.area_m2 for w in dyn.sim.model.wings))
+    return float(mass_properties(dyn.sim.model).mass_kg) * GRAVITY_MPS2 / area_m2
+
+
+def similar_speed_mps(speed_mps: float, reference: PlanarDynamics, dyn: PlanarDynamics) -> float:
+    """``speed_mps`` of ``reference``'s flight carried over to ``dyn`` by dynamic similarity: at
+    the same angles (the same lift and drag coefficients) the aerodynamic force balances the
+    weight at ½ρV²S·C = W, so speeds scale as √(W/S)."""
+    return speed_mps * math.sqrt(wing_loading_Npm2(dyn) / wing_loading_Npm2(reference))
+
+
 def monte_carlo(dyn: PlanarDynamics, plan: Plan, runs: int, controller: TVLQR | None, *,
                 seed: int = 0, planar: bool = True, dx_m: float = 0.1, dv_mps: float = 0.5,
-                dpitch_rad: float = math.radians(3)) -> tuple[float, list[FlightResult]]:
+                dpitch_rad: float = math.radians(3),
+                speed_max_mps: float = 2.5) -> tuple[float, list[FlightResult]]:
     """The share of ``runs`` flights from starts perturbed uniformly (±dx_m in x and z, ±dv_mps
-    in vx and vz, ±dpitch_rad) that perch (:func:`perched`), and the flights."""
+    in vx and vz, ±dpitch_rad) that perch (:func:`perched`, slower than ``speed_max_mps``), and
+    the flights."""
     rng = np.random.default_rng(seed)
     sim = dyn.simulation(planar=planar)
     base = dyn.n_q
@@ -207,7 +224,7 @@ def monte_carlo(dyn: PlanarDynamics, plan: Plan, runs: int, controller: TVLQR | 
         x0[[base, base + 1]] += rng.uniform(-dv_mps, dv_mps, 2)
         x0[2] += rng.uniform(-dpitch_rad, dpitch_rad)
         results.append(fly(dyn, plan, controller=controller, x0=x0, sim=sim))
-    share = sum(perched(r) for r in results) / max(runs, 1)
+    share = sum(perched(r, speed_max_mps=speed_max_mps) for r in results) / max(runs, 1)
     return share, results
 
 

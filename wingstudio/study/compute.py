@@ -2,11 +2,18 @@
 what the study asks for, return one results row. No Ray here: :class:`VariantRunner` is what a
 Ray actor (or the sequential runner) holds, one per worker process.
 
+Every simulation is the one ``wingstudio simulate``, ``trim`` and ``modes`` fly:
+:func:`wingstudio.flight.aircraft_simulation` with the variant's configuration analysis
+(configured tables, downwash with its transport lag, spanwise loading, control derivatives).
 Reuse across the variants one worker runs:
 
-- tables: by the content of each wing's :class:`~wingstudio.aero.WingSpec` (profile, chord, span,
-  stall angle, speed: not its name), kept in memory; a wing not seen yet comes from
-  ``build_table``, which itself reads the content-addressed disk cache shared by every worker;
+- configuration analyses: by the simulation view's content (and AVL's own disk cache);
+- tables: by the content of each wing's configured :class:`~wingstudio.aero.WingSpec` (profile,
+  chord, span, stall angle, speed, the configuration's lift slope and aerodynamic centre: not its
+  name), kept in memory; a wing not seen yet comes from ``build_table``, which itself reads the
+  content-addressed disk cache shared by every worker. Under the configuration analysis an edit
+  of one surface can change another's configured figures (a tail's chord changes the wing's
+  share of the lift), so that surface's table is then a new one;
 - simulations: a variant whose edited document is the one the worker built last (only run
   settings differ) reuses that :class:`~wingstudio.dynamics.Simulation` and its DART world.
 
@@ -15,8 +22,9 @@ Metrics (columns of the row; ``nan`` where a computation was not asked for):
 - trim (planar, at ``run.speed_mps`` / ``run.gamma_deg`` with ``run.inputs`` fixed):
   ``trim_speed_mps, trim_gamma_deg, trim_alpha_deg, trim_pitch_deg`` (nose up +),
   ``trim_glide_ratio``, ``trim_input:NAME``; ``x_cg_m``, ``x_np_m`` and ``static_margin`` from
-  :func:`wingstudio.flight.static_stability` on the same tables without downwash (the simulated
-  aircraft's neutral point), x forward in the root frame;
+  :func:`wingstudio.flight.static_stability` on the same configured tables with the
+  configuration's downwash (the neutral point ``wingstudio trim`` prints as flown), x forward in
+  the root frame;
 - modes: ``short_period_re_1ps, short_period_im_radps, phugoid_re_1ps, phugoid_im_radps``,
   ``max_re_1ps`` (the least stable rigid-body root) and ``static_det`` (the product of the
   rigid-body roots of the servo-residualised model, 1/s⁴: it changes sign where a real root
@@ -98,8 +106,9 @@ class VariantRunner:
         for name, texts, offset in variables:
             targets = [edits.parse_target(text, doc) for text in texts]
             self.variables.append((name, [(t, edits.current_value(t, doc, run)) for t in targets], offset))
-        self._tables: dict[tuple[Any, ...], object] = {}
-        self._sims: dict[bool, tuple[str, Any]] = {}
+        self._tables: dict[Any, object] = {}
+        self._configs: dict[str, Any] = {}
+        self._sims: dict[bool, tuple[str, Any, Any]] = {}
         self.pid = os.getpid()
 
     def _document(self) -> Document:
@@ -147,16 +156,15 @@ class VariantRunner:
         return doc, run
 
     def table_specs(self, values: dict[str, Any]) -> list[Any]:
-        """The ``WingSpec`` of every table the variant's simulation needs (none when its edit is
-        refused or a profile cannot be read: the run itself then records why)."""
+        """The configured ``WingSpec`` of every table the variant's simulation needs (none when
+        its edit is refused, a profile cannot be read or no configuration analysis runs: the run
+        itself then records why)."""
         from wingstudio.aero import AeroInputError
-        from wingstudio.dynamics.simulation import wing_table_spec
 
         try:
             model = self._edited(values)[0].simulation_view()
-            return [wing_table_spec(w, Path(model.base_dir), panel, model.allow_outside)
-                    for w in model.wings for panel in _panels(w)]
-        except (RunFailure, AeroInputError, ModelError):
+            return list(self._configured_specs(model)[1].values())
+        except (RunFailure, AeroInputError, ModelError, ValueError):
             return []
 
     def _compute(self, values: dict[str, Any]) -> dict[str, Any]:
@@ -183,53 +191,74 @@ class VariantRunner:
 
     # --- tables and simulations -----------------------------------------------------------------
 
-    def _simulation(self, doc: Document, planar: bool) -> Any:
-        """The worker's simulation of ``doc``: the last one when the document is unchanged, else a
-        new one on the tables it already has (by wing content) plus those it builds."""
-        from wingstudio.dynamics import Simulation
+    def _simulation(self, doc: Document, planar: bool) -> tuple[Any, tuple[Any, dict[str, Any]]]:
+        """The worker's simulation of ``doc`` as ``wingstudio simulate`` flies it
+        (:func:`wingstudio.flight.aircraft_simulation`: configured tables, downwash, spanwise
+        loading, control derivatives) and its ``(configuration, tables)``: the last one when the
+        document is unchanged, else a new one on the tables it already has (by wing content) plus
+        those it builds."""
+        from wingstudio.flight import aircraft_simulation
 
         text = doc.to_string()
         last = self._sims.get(planar)
         if last is not None and last[0] == text:
             self._counts["reused"] += len(last[1].tables)
-            return last[1]
+            return last[1], last[2]
         model = doc.simulation_view()
-        tables = self._tables_for(model)
-        sim = Simulation(model, planar=planar, tables=tables)
-        self._sims[planar] = (text, sim)
-        return sim
+        setup = self._setup(model)
+        sim = aircraft_simulation(model, planar=planar, setup=setup,
+                                  table_options=self.table_options)
+        self._sims[planar] = (text, sim, setup)
+        return sim, setup
 
-    def _tables_for(self, model: Any) -> dict[str, object]:
+    def _configured_specs(self, model: Any) -> tuple[Any, dict[str, Any]]:
+        """(configuration analysis, each wing's configured spec) of ``model``: the analysis is
+        kept by the simulation view's content (and has its own disk cache)."""
+        from wingstudio.flight import configuration, configured_wing_specs
+
+        key = repr(model)
+        if key not in self._configs:
+            options = {k: v for k, v in self.table_options.items() if k in ("cache_dir", "xfoil")}
+            if len(self._configs) >= 32:
+                del self._configs[next(iter(self._configs))]
+            self._configs[key] = configuration(model, **options)
+        config = self._configs[key]
+        return config, configured_wing_specs(model, config, simulator_downwash=True)
+
+    def _setup(self, model: Any) -> tuple[Any, dict[str, object]]:
+        """``(configuration, tables)`` for :func:`~wingstudio.flight.aircraft_simulation`, each
+        table reused by its spec's content (not its name) or built (the disk cache first)."""
+        from dataclasses import replace
+
         from wingstudio.aero import AeroInputError, build_table
         from wingstudio.dynamics import SimulationError
-        from wingstudio.dynamics.simulation import wing_table_spec
 
-        out: dict[str, object] = {}
-        for w in model.wings:
-            for panel in _panels(w):
-                name = f"{w.element.name}:control_surface" if panel else w.element.name
+        try:
+            config, specs = self._configured_specs(model)
+        except (AeroInputError, ValueError) as exc:
+            raise SimulationError(f"no configuration analysis: {exc}") from None
+        tables: dict[str, object] = {}
+        for name, spec in specs.items():
+            content = replace(spec, name="wing")
+            if content in self._tables:
+                self._counts["reused"] += 1
+            else:
                 try:
-                    spec = wing_table_spec(w, Path(model.base_dir), panel, model.allow_outside)
-                    content = (spec.profile, spec.chord_m, spec.span_m, spec.stall_angle_deg,
-                               spec.nominal_speed_mps, str(spec.base_dir), spec.control_surface_chord_m)
-                    if content in self._tables:
-                        self._counts["reused"] += 1
-                    else:
-                        table = build_table(spec, **self.table_options)
-                        cache = getattr(table.provenance, "cache", "miss")
-                        self._counts["cached" if cache == "hit" else "built"] += 1
-                        self._tables[content] = table
+                    table = build_table(spec, **self.table_options)
                 except AeroInputError as exc:
-                    raise SimulationError(f"wing '{w.element.name}': no coefficient table: {exc}") from None
-                out[name] = self._tables[content]
-        return out
+                    raise SimulationError(f"wing '{name}': no coefficient table: {exc}") from None
+                cache = getattr(table.provenance, "cache", "miss")
+                self._counts["cached" if cache == "hit" else "built"] += 1
+                self._tables[content] = table
+            tables[name] = self._tables[content]
+        return config, tables
 
     # --- computations -------------------------------------------------------------------------
 
     def _trim(self, doc: Document, run: dict[str, Any], metrics: dict[str, Any]) -> tuple[Any, Any]:
         from wingstudio.flight import mass_properties, static_stability, trim
 
-        sim = self._simulation(doc, planar=True)
+        sim, (config, tables) = self._simulation(doc, planar=True)
         gamma = run["gamma_deg"]
         point = trim(sim, speed_mps=run["speed_mps"], inputs=run["inputs"],
                      gamma_rad=None if gamma is None else math.radians(gamma))
@@ -238,8 +267,9 @@ class VariantRunner:
                        trim_pitch_deg=math.degrees(point.pitch_rad),
                        trim_glide_ratio=point.glide_ratio if math.isfinite(point.glide_ratio) else math.nan)
         metrics.update({f"trim_input:{k}": v for k, v in point.inputs.items()})
-        stability = static_stability(sim.model, tables={w.element.name: sim.tables[w.element.name]
-                                                        for w in sim.model.wings}, downwash=False)
+        # the neutral point `wingstudio trim` prints: the configured tables, flown with the downwash
+        stability = static_stability(sim.model, {n: t.dimensional for n, t in tables.items()},
+                                     downwash=config.downwash)
         metrics.update(x_cg_m=float(mass_properties(sim.model).p_RoCm_R[0]), x_np_m=stability.x_np_m,
                        static_margin=stability.static_margin)
         return point, sim
@@ -263,7 +293,7 @@ class VariantRunner:
         from wingstudio.flight import mass_properties
 
         planar = run["planar"]
-        sim = self._simulation(doc, planar=planar)
+        sim, _ = self._simulation(doc, planar=planar)
         inputs = dict(run["inputs"])
         if run["start"] == "trim":
             state = point.state
@@ -292,11 +322,6 @@ class VariantRunner:
                        final_x_m=float(p1[0]), final_z_m=float(p1[2]),
                        final_pitch_deg=math.degrees(sim.root_rpy_rad()[1]),
                        final_vx_mps=float(v1[0]), final_vz_mps=float(v1[2]))
-
-
-def _panels(sim_wing: Any) -> tuple[bool, ...]:
-    """The tables a wing needs: its own, and its control-surface panel's (``True``) if it has one."""
-    return (False, True) if sim_wing.element.kind == "wing_with_control_surface" else (False,)
 
 
 def base_folder(base_dir: str) -> Path:
