@@ -8,8 +8,11 @@ Run::
 
 Monte Carlo: starts perturbed uniformly by ±0.1 m (x, z), ±0.5 m/s (vx, vz), ±3° pitch; a run
 perches when at the plan's final time it is within 0.1 m of the perch, pitched up at least 30°
-and slower than 2.5 m/s. Times are wall-clock on a shared machine: the core count and load
-average are printed with them.
+and slower than 2.5 m/s (the issue's criterion, set for Drake's glider). Every model other than
+Drake's is also measured with that speed carried over by dynamic similarity (×√ of the wing
+loading ratio, `wingstudio.plan.similar_speed_mps`): the sample glider's wing loading is 41 %
+higher and no plan of it ends below 2.5 m/s (docs/plan.md). Times are wall-clock on a shared
+machine: the core count and load average are printed with them.
 """
 
 from __future__ import annotations
@@ -30,8 +33,11 @@ from wingstudio.plan import (
     bundled_problem,
     fly,
     monte_carlo,
+    perched,
+    similar_speed_mps,
     solve,
     tvlqr,
+    wing_loading_Npm2,
 )
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -48,8 +54,9 @@ def main() -> int:
     parser.add_argument("--models", nargs="+", default=list(MODELS), choices=list(MODELS))
     args = parser.parse_args()
     print(machine())
+    drake = PlanarDynamics(Document.load(MODELS["drake"]))
     for key in args.models:
-        dyn = PlanarDynamics(Document.load(MODELS[key]))
+        dyn = drake if key == "drake" else PlanarDynamics(Document.load(MODELS[key]))
         start = time.perf_counter()
         try:
             plan = solve(dyn, bundled_problem("perching"))
@@ -65,11 +72,20 @@ def main() -> int:
                               ("TVLQR 3-D", fly(dyn, plan, controller=gains, planar=False))):
             print(f"  {label:<17s} miss {result.miss_m:.4f} m, pitch "
                   f"{math.degrees(result.pitch_rad):+.1f}°, speed {result.speed_mps:.2f} m/s")
+        end = plan.states[-1]
+        print(f"  plan ends at {math.hypot(end[dyn.n_q], end[dyn.n_q + 1]):.2f} m/s; wing loading "
+              f"{wing_loading_Npm2(dyn):.2f} N/m² (Drake's {wing_loading_Npm2(drake):.2f})")
+        speeds = [2.5] if key == "drake" else [2.5, similar_speed_mps(2.5, drake, dyn)]
         t0 = time.perf_counter()
-        open_share, _ = monte_carlo(dyn, plan, args.runs, None)
-        closed_share, _ = monte_carlo(dyn, plan, args.runs, gains)
-        print(f"  Monte Carlo {args.runs} runs: perched {100 * open_share:.0f} % open loop, "
-              f"{100 * closed_share:.0f} % TVLQR ({time.perf_counter() - t0:.1f} s)")
+        flights = {label: monte_carlo(dyn, plan, args.runs, c)[1]
+                   for label, c in (("open loop", None), ("TVLQR", gains))}
+        elapsed = time.perf_counter() - t0
+        for speed in speeds:
+            shares = ", ".join(
+                f"{100 * sum(perched(r, speed_max_mps=speed) for r in runs) / len(runs):.0f} % "
+                f"{label}" for label, runs in flights.items())
+            print(f"  Monte Carlo {args.runs} runs, speed ≤ {speed:.2f} m/s: perched {shares} "
+                  f"({elapsed:.1f} s, load average {os.getloadavg()[0]:.2f})")
     return 0
 
 

@@ -94,8 +94,10 @@ def table(rows: list[dict]) -> dict[int, dict]:
      "no input named 'aileron'"),
     ('[[variables]]\ntarget = "joint.elevator_joint.origin.w"\nvalues = [0.1]\n', "variables[0].target",
      "x, y, z, roll, pitch, yaw"),
-    ('[run]\ncompute = ["perch"]\n[[variables]]\ntarget = "run.speed_mps"\nvalues = [7.0]\n',
-     "run.compute", "unknown computation 'perch'"),
+    ('[run]\ncompute = ["land"]\n[[variables]]\ntarget = "run.speed_mps"\nvalues = [7.0]\n',
+     "run.compute", "unknown computation 'land'"),
+    ('[run]\ncompute = ["perch"]\nproblem = "nosuch.toml"\n[[variables]]\ntarget = "run.speed_mps"\n'
+     'values = [7.0]\n', "run.problem", "cannot read the problem"),
     ('[design]\nkind = "lhs"\n[[variables]]\ntarget = "run.speed_mps"\nrange = [6.0, 8.0]\n',
      "design.samples", "needs a whole number of samples"),
     ('[[variables]]\ntarget = "run.speed_mps"\nvalues = [7.0]\nstep = 3\n', "variables[0].step",
@@ -197,6 +199,32 @@ def test_simulation_metrics_match_a_recorded_flight(tmp_path) -> None:
     assert row["height_lost_m"] == pytest.approx(summary.height_lost_m, rel=1e-12)
     assert row["final_speed_mps"] == pytest.approx(summary.final_speed_mps, rel=1e-12)
     assert 0.5 < row["max_load_factor"] < 3.0  # a 0.4 s launch at 7 m/s: about one g
+
+
+def test_a_perch_run_is_the_plan_of_the_aircraft_simulate_flies(tmp_path) -> None:
+    """A study's perch row (the bundled perching problem solved on the variant and flown open
+    loop) is the plan `PlanarDynamics` of the same document gives, built on its own (through
+    `aircraft_setup`): the same iterations, cost and final time, and the flight ends at the
+    perch."""
+    from wingstudio.model import Document
+    from wingstudio.plan import PlanarDynamics, bundled_problem, solve
+
+    path = write_study(tmp_path, """
+[[variables]]
+name = "cg"
+target = "link.fuselage.inertial.x"
+offset = true
+values = [0.0]
+[run]
+compute = ["perch"]
+""")
+    (row,) = run_study(load_study(path), local=True).rows
+    assert row["status"] == "ok", row["reason"]
+    plan = solve(PlanarDynamics(Document.load(GLIDER)), bundled_problem("perching"))
+    assert row["perch_iterations"] == plan.iterations
+    assert row["perch_cost"] == pytest.approx(plan.cost, rel=1e-9)
+    assert row["perch_final_time_s"] == pytest.approx(plan.final_time_s, rel=1e-9)
+    assert row["perch_violation"] <= 1e-6 and row["perch_miss_m"] <= 0.1
 
 
 def test_failures_are_recorded_per_run_and_the_study_goes_on(tmp_path) -> None:

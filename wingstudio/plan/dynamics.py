@@ -58,15 +58,19 @@ class PlanarDynamics:
         model: a ``Document`` or ``SimModel``.
         tables: coefficient tables by wing name (as :class:`Simulation` takes them); default built.
         table_options: passed to the table builder for wings not in ``tables``.
+        setup: ``(configuration, tables)`` made already (a study's); default
+            :func:`wingstudio.flight.aircraft_setup`'s.
     """
 
     def __init__(self, model: Any, tables: dict[str, Any] | None = None,
-                 table_options: dict[str, Any] | None = None) -> None:
+                 table_options: dict[str, Any] | None = None,
+                 setup: tuple[Any, Any] | None = None) -> None:
+        self._setup = setup or aircraft_setup(model)
         # the plan's dynamics are a function of the state: the downwash without its transport
         # lag (a delay the collocation cannot carry), in planning and in the DART runs alike
         self.downwash = {name: dataclasses.replace(d, lag_m=0.0)
-                         for name, d in aircraft_setup(model)[0].downwash.items()}
-        self.sim = aircraft_simulation(model, planar=True, tables=tables,
+                         for name, d in self._setup[0].downwash.items()}
+        self.sim = aircraft_simulation(model, planar=True, tables=tables, setup=self._setup,
                                        table_options=table_options, downwash=self.downwash,
                                        servo=ServoConfig(mode="torque"))
         sim = self.sim
@@ -120,7 +124,7 @@ class PlanarDynamics:
         spanwise loading and control derivatives (:func:`wingstudio.flight.aircraft_simulation`);
         ``options`` go to ``Simulation`` (``dt``, ``servo``...)."""
         return aircraft_simulation(self.sim.model, planar=planar, tables=self.tables,
-                                   downwash=self.downwash, **options)
+                                   setup=self._setup, downwash=self.downwash, **options)
 
     # --- coordinates --------------------------------------------------------------------------
 

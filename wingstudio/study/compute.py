@@ -33,7 +33,14 @@ Metrics (columns of the row; ``nan`` where a computation was not asked for):
   ``distance_m`` (horizontal), ``height_lost_m``, ``glide_ratio``, ``max_load_factor`` (the
   largest aerodynamic and thrust force along the root's z axis over the weight, sampled every
   ``run.sample_every`` steps), ``final_speed_mps, final_x_m, final_z_m, final_pitch_deg`` (URDF
-  sign, nose down +), ``final_vx_mps, final_vz_mps``.
+  sign, nose down +), ``final_vx_mps, final_vz_mps``;
+- perch (``run.problem``, default the bundled perching problem, solved by
+  :func:`wingstudio.plan.solve` on the variant's :class:`~wingstudio.plan.PlanarDynamics`, built on
+  the same configuration and tables, and flown open loop in DART): ``perch_iterations,
+  perch_final_time_s, perch_cost, perch_violation`` and where the flight ended,
+  ``perch_miss_m, perch_pitch_deg`` (nose up +), ``perch_speed_mps``, ``perched`` (1 when it
+  meets :func:`wingstudio.plan.perched`'s criterion, else 0). A problem with no plan is a failed
+  run with the solver's reason.
 """
 
 from __future__ import annotations
@@ -181,6 +188,8 @@ class VariantRunner:
                     self._modes(sim, point, metrics)
             if "simulate" in run["compute"]:
                 self._simulate(doc, run, point, metrics)
+            if "perch" in run["compute"]:
+                self._perch(doc, run, metrics)
         except TrimError as exc:
             raise RunFailure(f"no trim: {exc}") from None
         except DivergenceError as exc:
@@ -322,6 +331,32 @@ class VariantRunner:
                        final_x_m=float(p1[0]), final_z_m=float(p1[2]),
                        final_pitch_deg=math.degrees(sim.root_rpy_rad()[1]),
                        final_vx_mps=float(v1[0]), final_vz_mps=float(v1[2]))
+
+    def _perch(self, doc: Document, run: dict[str, Any], metrics: dict[str, Any]) -> None:
+        from wingstudio.plan import (
+            BUNDLED_PROBLEMS,
+            PlanarDynamics,
+            PlanError,
+            bundled_problem,
+            fly,
+            load_problem,
+            perched,
+            solve,
+        )
+
+        sim, setup = self._simulation(doc, planar=True)
+        dyn = PlanarDynamics(sim.model, setup=setup)
+        name = run["problem"]
+        problem = bundled_problem(name) if name in BUNDLED_PROBLEMS else load_problem(name)
+        try:
+            plan = solve(dyn, problem)
+        except PlanError as exc:
+            raise RunFailure(f"no plan: {exc}") from None
+        flown = fly(dyn, plan)
+        metrics.update(perch_iterations=plan.iterations, perch_final_time_s=plan.final_time_s,
+                       perch_cost=plan.cost, perch_violation=plan.violation,
+                       perch_miss_m=flown.miss_m, perch_pitch_deg=math.degrees(flown.pitch_rad),
+                       perch_speed_mps=flown.speed_mps, perched=float(perched(flown)))
 
 
 def base_folder(base_dir: str) -> Path:

@@ -15,7 +15,8 @@ Example (``sample_models/studies/glider_cg_sweep.toml``)::
     steps = 9                         # or: values = [...]
 
     [run]
-    compute = ["trim", "modes"]       # trim, modes, simulate
+    compute = ["trim", "modes"]       # trim, modes, simulate, perch
+    # problem = "perching"            # perch: a bundled problem's name or a TOML file (docs/plan.md)
     speed_mps = 12.0
 
     [output]
@@ -47,13 +48,13 @@ from wingstudio.model import Document, ModelError
 from . import edits
 from .edits import Target, TargetError
 
-COMPUTE = ("trim", "modes", "simulate")
+COMPUTE = ("trim", "modes", "simulate", "perch")
 DESIGNS = ("grid", "lhs", "monte_carlo")
 _TOP = {"model", "design", "variables", "run", "output", "name"}
 _DESIGN = {"kind", "samples", "seed"}
 _VARIABLE = {"name", "target", "offset", "values", "range", "steps", "distribution", "mean", "std"}
 _RUN = {"compute", "speed_mps", "gamma_deg", "inputs", "initial", "duration_s", "planar",
-        "sample_every", "start"}
+        "sample_every", "start", "problem"}
 _OUTPUT = {"results", "format"}
 DEFAULT_INITIAL = {"speed_mps": 7.0, "pitch_deg": 0.0, "z_m": 0.0, "pitch_rate_dps": 0.0}
 
@@ -290,7 +291,26 @@ def _run_settings(file: Path, run: dict[str, Any], doc: Document) -> dict[str, A
     out["start"] = start
     if start == "trim" and "simulate" in out["compute"] and "trim" not in out["compute"]:
         out["compute"] = ("trim", *out["compute"])
+    out["problem"] = _problem(file, run.get("problem", "perching"), "perch" in out["compute"])
     return out
+
+
+def _problem(file: Path, problem: Any, check: bool) -> str:
+    """``run.problem``: a bundled problem's name, else a TOML file (relative to the study file)
+    loaded now (when ``check``) so that a bad one is refused before any run; its absolute path."""
+    from wingstudio.plan import BUNDLED_PROBLEMS, PlanInputError, load_problem
+
+    if not isinstance(problem, str):
+        raise _fail(file, "run.problem", "give a bundled problem's name or a TOML file")
+    if problem in BUNDLED_PROBLEMS:
+        return problem
+    path = (file.parent / problem).resolve()
+    if check:
+        try:
+            load_problem(path)
+        except PlanInputError as exc:
+            raise _fail(file, "run.problem", str(exc)) from None
+    return str(path)
 
 
 def _variable(file: Path, key: str, raw: Any, design: str, doc: Document, run: dict[str, Any]) -> Variable:
