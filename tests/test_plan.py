@@ -196,9 +196,10 @@ def test_the_sample_glider_ends_as_fast_as_dynamic_similarity_says(perch_plans) 
     """The sample glider's plan ends above the 2.5 m/s of the perching criterion because its
     wing loading is 41 % above Drake's glider's: at the same angles (the same coefficients) speeds
     scale as √(W/S), and Drake's plan's final speed carried over that way is the sample's within
-    5 %. With the criterion's speed carried over the same way (2.5 m/s → 2.96 m/s; distance and
-    pitch as the issue's), TVLQR perches more often than the open-loop plan from 12 perturbed
-    starts (fixed seed)."""
+    5 %. The bundled "perching-margin" problem (final pitch ≥ 34°, started from the perching
+    plan) gives a plan with margin against the criterion's 30°; with the criterion's speed carried
+    over the same way (2.5 m/s → 2.96 m/s; distance and pitch as the issue's), TVLQR perches more
+    often than that plan open loop from 12 perturbed starts (fixed seed)."""
     from wingstudio.plan import similar_speed_mps
 
     (drake, drake_plan), (dyn, plan) = perch_plans["drake"], perch_plans["sample"]
@@ -209,7 +210,24 @@ def test_the_sample_glider_ends_as_fast_as_dynamic_similarity_says(perch_plans) 
 
     assert speed(plan) > 2.5
     assert similar_speed_mps(speed(drake_plan), drake, dyn) == pytest.approx(speed(plan), rel=0.05)
+    margin = solve(dyn, bundled_problem("perching-margin"))
+    assert margin.success and margin.violation <= 1e-6
+    assert margin.states[-1][margin.state_names.index("pitch")] >= math.radians(34) - 1e-6
     criterion = similar_speed_mps(2.5, drake, dyn)
-    open_share, _ = monte_carlo(dyn, plan, 12, None, seed=3, speed_max_mps=criterion)
-    closed_share, _ = monte_carlo(dyn, plan, 12, tvlqr(dyn, plan), seed=3, speed_max_mps=criterion)
+    open_share, _ = monte_carlo(dyn, margin, 12, None, seed=3, speed_max_mps=criterion)
+    closed_share, _ = monte_carlo(dyn, margin, 12, tvlqr(dyn, margin), seed=3,
+                                  speed_max_mps=criterion)
     assert closed_share > open_share, (open_share, closed_share)
+
+
+def test_a_problem_starts_from_another_problems_plan(tmp_path: Path) -> None:
+    """`start_from` names the problem solved first; a missing one, or a chain, names the key."""
+    problem = bundled_problem("perching-margin")
+    assert problem.start_from == "perching"
+    with pytest.raises(PlanInputError, match=r"bad.toml: start_from: no bundled problem named "
+                                             r"'nosuch.toml'"):
+        load_problem(_write(tmp_path, 'start_from = "nosuch.toml"\n'))
+    chain = tmp_path / "chain.toml"
+    chain.write_text(f'start_from = "{problem.source}"\n')
+    with pytest.raises(PlanInputError, match=r"chain.toml: start_from: .* starts from another"):
+        load_problem(chain)

@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 
 from .dynamics import DynamicsSample, PlanarDynamics
-from .problem import Problem
+from .problem import Problem, start_problem
 
 __all__ = ["Plan", "PlanError", "Transcription", "solve"]
 
@@ -304,6 +304,17 @@ class Transcription:
         T = min(max(dist / speed if speed > 0 else 0.5 * t_hi, t_lo), t_hi)
         return self.pack(X, np.zeros((self.N, self.nu)), T / (self.N - 1))
 
+    def guess_from(self, plan: Plan) -> np.ndarray:
+        """A first guess from another problem's plan of the same aircraft: its states and inputs
+        at this problem's knots (the plan's own knots when the counts agree), its final time
+        clipped to this problem's bounds."""
+        t_lo, t_hi = self.lbw[-1] * (self.N - 1), self.ubw[-1] * (self.N - 1)
+        T = min(max(plan.final_time_s, t_lo), t_hi)
+        t = np.linspace(0.0, plan.final_time_s, self.N)
+        X = np.array([plan.state_at(s) for s in t])
+        U = np.array([plan.input_at(s) for s in t])
+        return self.pack(X, U, T / (self.N - 1))
+
 
 class _Defects(ca.Callback):
     """The defects as a CasADi external function with a sparse Jacobian (see :class:`_Jacobian`)."""
@@ -402,17 +413,32 @@ class _Progress(ca.Callback):
         return [1 if stop else 0]
 
 
-def solve(dynamics: PlanarDynamics, problem: Problem, guess: np.ndarray | None = None, *,
+def solve(dynamics: PlanarDynamics, problem: Problem, guess: np.ndarray | Plan | None = None, *,
           progress: Callable[[int, float, float], bool | None] | None = None,
           max_iter: int = 200, tol: float = 1e-6, print_level: int = 0) -> Plan:
-    """Solve ``problem`` on ``dynamics`` from ``guess`` (default the straight-line guess).
+    """Solve ``problem`` on ``dynamics`` from ``guess``: a decision vector, another plan of the
+    aircraft (:meth:`Transcription.guess_from`), or by default the plan of the problem's
+    ``start_from`` (solved first: a continuation; the plan's iterations and solve time then
+    count both solves), else the straight-line guess.
 
     ``progress(iteration, cost, max|defect|)`` is called every IPOPT iteration; returning True
     stops the solve (:class:`Cancelled`). A failure raises :class:`PlanError` saying what was asked
     and how far from feasible the best point stayed.
     """
     tr = Transcription(dynamics, problem)
-    w0 = tr.straight_line_guess() if guess is None else np.asarray(guess, float)
+    first = None
+    if guess is None and problem.start_from is not None:
+        earlier = start_problem(problem)
+        assert earlier is not None  # start_from is set
+        first = solve(dynamics, earlier, progress=progress, max_iter=max_iter, tol=tol,
+                      print_level=print_level)
+        guess = first
+    if guess is None:
+        w0 = tr.straight_line_guess()
+    elif isinstance(guess, Plan):
+        w0 = tr.guess_from(guess)
+    else:
+        w0 = np.asarray(guess, float)
     defects = _Defects(tr)
     w = ca.MX.sym("w", tr.n_w)
     nlp = {"x": w, "f": tr.cost_expression(w), "g": defects(w)}
@@ -449,7 +475,11 @@ def solve(dynamics: PlanarDynamics, problem: Problem, guess: np.ndarray | None =
             "final state box. Widen the final time or the final bounds.")
         error.last_point = wopt
         raise error
-    return _plan(tr, wopt, stats, violation, status, elapsed, problem)
+    plan = _plan(tr, wopt, stats, violation, status, elapsed, problem)
+    if first is not None:
+        plan.iterations += first.iterations
+        plan.solve_time_s += first.solve_time_s
+    return plan
 
 
 def _plan(tr: Transcription, w: np.ndarray, stats: dict[str, Any], violation: float, status: str,

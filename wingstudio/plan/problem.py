@@ -20,6 +20,8 @@ TOML layout (see ``problems/perch.toml``)::
     [inputs.bounds]  elevator_rate = [-13, 13]
     [inputs.weights] elevator_rate = 100            # running cost  ∫ Σ w u² dt
     [ground]         z_m = -0.5                     # optional: the root stays above it
+    start_from = "perching"          # optional: solve that problem (bundled name or a TOML file
+                                     # beside this one) first and start from its plan
 """
 
 from __future__ import annotations
@@ -31,9 +33,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["PlanInputError", "Problem", "load_problem", "BUNDLED_PROBLEMS", "bundled_problem"]
+__all__ = ["PlanInputError", "Problem", "load_problem", "BUNDLED_PROBLEMS", "bundled_problem",
+           "start_problem"]
 
-BUNDLED_PROBLEMS = {"perching": Path(__file__).parent / "problems" / "perch.toml"}
+BUNDLED_PROBLEMS = {"perching": Path(__file__).parent / "problems" / "perch.toml",
+                    "perching-margin": Path(__file__).parent / "problems" / "perch_margin.toml"}
 """The problems shipped with WingStudio, by name."""
 
 
@@ -49,6 +53,8 @@ class Problem:
     """A trajectory-optimisation problem in plan names and SI units (see the module docstring).
 
     ``final_time_s = (lower, upper)``: the final time is free within ``(lower, upper]``.
+    ``start_from``: another problem (a bundled name or a TOML path) whose plan is the first guess
+    (a continuation: :func:`~wingstudio.plan.solve` solves it first).
     ``source`` names where it came from in error messages (a file path, or ``"problem"``).
     """
 
@@ -63,6 +69,7 @@ class Problem:
     input_bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
     input_weights: dict[str, float] = field(default_factory=dict)
     ground_z_m: float | None = None
+    start_from: str | None = None
     source: str = "problem"
 
     def __post_init__(self) -> None:
@@ -128,7 +135,8 @@ def _pair(value: Any, err: Callable[[str, str], Exception], key: str) -> tuple[f
     return lo, hi
 
 
-_TOP_KEYS = {"name", "knots", "final_time_s", "initial", "final", "bounds", "inputs", "ground"}
+_TOP_KEYS = {"name", "knots", "final_time_s", "initial", "final", "bounds", "inputs", "ground",
+             "start_from"}
 _SUB_KEYS = {"final": {"bounds", "target", "weights"}, "inputs": {"bounds", "weights"},
              "ground": {"z_m"}}
 
@@ -171,8 +179,37 @@ def load_problem(path: str | Path) -> Problem:
         input_bounds=dict(inputs.get("bounds", {})),
         input_weights=dict(inputs.get("weights", {})),
         ground_z_m=data.get("ground", {}).get("z_m"),
+        start_from=_start_from(data.get("start_from"), path, source),
         source=source,
     )
+
+
+def _start_from(value: Any, path: Path, source: str) -> str | None:
+    """``start_from``: a bundled problem's name, or a TOML file (relative to ``path``'s folder) as
+    an absolute path; that problem may not itself start from another."""
+    if value is None:
+        return None
+    if not isinstance(value, str):
+        raise PlanInputError(f"{source}: start_from: give a bundled problem's name or a TOML file")
+    if value in BUNDLED_PROBLEMS:
+        first = BUNDLED_PROBLEMS[value]
+    else:
+        first = (path.parent / value).resolve()
+        if not first.is_file():
+            raise PlanInputError(f"{source}: start_from: no bundled problem named {value!r} "
+                                 f"({', '.join(BUNDLED_PROBLEMS)}) and no file {first}")
+    if load_problem(first).start_from is not None:
+        raise PlanInputError(f"{source}: start_from: {value!r} starts from another problem "
+                             "itself; give a problem that starts from a straight line")
+    return value if value in BUNDLED_PROBLEMS else str(first)
+
+
+def start_problem(problem: Problem) -> Problem | None:
+    """The problem ``problem`` starts from (``start_from``), or None."""
+    name = problem.start_from
+    if name is None:
+        return None
+    return bundled_problem(name) if name in BUNDLED_PROBLEMS else load_problem(name)
 
 
 def bundled_problem(name: str = "perching") -> Problem:
