@@ -26,7 +26,14 @@ from .fly import (
     tvlqr,
     wing_loading_Npm2,
 )
-from .problem import BUNDLED_PROBLEMS, PlanInputError, Problem, bundled_problem, load_problem
+from .problem import (
+    BUNDLED_PROBLEMS,
+    PlanInputError,
+    Problem,
+    bundled_problem,
+    load_problem,
+    start_problem,
+)
 
 __all__ = [
     "BUNDLED_PROBLEMS",
@@ -47,6 +54,7 @@ __all__ = [
     "perched",
     "similar_speed_mps",
     "solve",
+    "start_problem",
     "tvlqr",
     "wing_loading_Npm2",
 ]
