@@ -21,7 +21,7 @@ import numpy as np
 from .collocation import Plan, PlanError, solve
 from .dynamics import PlanarDynamics
 from .fly import FlightResult, fly, monte_carlo, tvlqr
-from .problem import PlanInputError, bundled_problem, load_problem
+from .problem import BUNDLED_PROBLEMS, PlanInputError, bundled_problem, load_problem
 
 __all__ = ["add_perch_arguments", "csv_columns", "perch_main", "plot_plan", "write_csv"]
 
@@ -29,7 +29,8 @@ __all__ = ["add_perch_arguments", "csv_columns", "perch_main", "plot_plan", "wri
 def add_perch_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the ``perch`` options on a sub-command parser that already has ``model``."""
     parser.add_argument("--problem", type=Path, default=None,
-                        help="problem TOML (default: the bundled perching problem)")
+                        help="problem TOML, or a bundled problem's name (perching, "
+                             "perching-margin; default: perching)")
     parser.add_argument("--out", type=Path, default=None, help="write the plan: .csv or .npz")
     parser.add_argument("--plot", type=Path, default=None, help="plot x, z, pitch, α, elevator")
     parser.add_argument("--monte-carlo", type=int, default=0, metavar="N",
@@ -132,7 +133,9 @@ def perch_main(args: argparse.Namespace) -> int:
         print(f"error: --out {args.out}: the name must end in .csv or .npz", file=sys.stderr)
         return 2
     try:
-        problem = load_problem(args.problem) if args.problem else bundled_problem("perching")
+        name = str(args.problem) if args.problem else "perching"
+        problem = (bundled_problem(name) if name in BUNDLED_PROBLEMS and not Path(name).is_file()
+                   else load_problem(name))
         doc = Document.load(args.model, allow_outside=getattr(args, "allow_outside", False))
         dyn = PlanarDynamics(doc)
         print(f"{problem.name}: {problem.knots} knots, {dyn.n_x} states "
