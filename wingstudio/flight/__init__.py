@@ -19,6 +19,7 @@ from .configuration import (
     configuration,
     configuration_lines,
     configured_tables,
+    configured_wing_specs,
     lowest_level_speed,
 )
 from .linear import (
@@ -51,6 +52,7 @@ __all__ = [
     "configuration",
     "configuration_lines",
     "configured_tables",
+    "configured_wing_specs",
     "lateral_modes",
     "linearise",
     "lowest_level_speed",

@@ -16,8 +16,24 @@ Example::
 
 from .collocation import Cancelled, Plan, PlanError, Transcription, solve
 from .dynamics import DynamicsSample, PlanarDynamics
-from .fly import TVLQR, FlightResult, fly, monte_carlo, perched, tvlqr
-from .problem import BUNDLED_PROBLEMS, PlanInputError, Problem, bundled_problem, load_problem
+from .fly import (
+    TVLQR,
+    FlightResult,
+    fly,
+    monte_carlo,
+    perched,
+    similar_speed_mps,
+    tvlqr,
+    wing_loading_Npm2,
+)
+from .problem import (
+    BUNDLED_PROBLEMS,
+    PlanInputError,
+    Problem,
+    bundled_problem,
+    load_problem,
+    start_problem,
+)
 
 __all__ = [
     "BUNDLED_PROBLEMS",
@@ -36,6 +52,9 @@ __all__ = [
     "load_problem",
     "monte_carlo",
     "perched",
+    "similar_speed_mps",
     "solve",
+    "start_problem",
     "tvlqr",
+    "wing_loading_Npm2",
 ]
