@@ -518,8 +518,8 @@ def _document(aircraft: Aircraft, folder: Path) -> Document:
 def _flight_model(doc: Document) -> tuple[float, float, Simulation]:
     """(neutral point x, c_ref, planar simulation) of ``doc`` as ``wingstudio trim`` flies it: the
     configuration analysis (real AVL on the whole aircraft) gives the neutral point, the tables
-    and the downwash the simulator applies (which puts its own neutral point within 0.1 % (glider)
-    and 1.2 % (plane) of c_ref of AVL's: tests/test_flight_integration.py)."""
+    and the downwash the simulator applies (which puts its own neutral point within 0.1 % of c_ref
+    of AVL's at α = 0, 0.3 % at the trim α: tests/test_flight_integration.py)."""
     config, _ = aircraft_setup(doc)
     if config.neutral_point_x_m is None:  # AVL failed: the flight layer's estimate
         stability = static_stability(doc)

@@ -53,11 +53,14 @@ def exported(tmp_path_factory) -> tuple:
     return doc, out, jsbsim_trimmed(out, 11.0)
 
 
-@pytest.mark.parametrize("V_mps", [9.5, 11.0, 12.5])
+@pytest.mark.parametrize("V_mps", [9.5, 11.0, 13.5])
 def test_jsbsim_trim_agrees_with_wingstudio_trim(exported, V_mps: float) -> None:
     """JSBSim's trim of the exported tables (built at 11 m/s) against ``wingstudio trim`` of the
     aircraft the simulator flies, at the nominal speed and on either side of it (elevator up and
-    down)."""
+    down by more than 0.01 rad). Since the plane's wing table has AVL's slope (2026-12-16) it trims
+    at 11 m/s with α 1.6°, not 3.3°, so the fast point is 13.5 m/s (α −0.66°, elevator −0.011
+    rad): at the former 12.5 m/s its α is 0.07° and the elevator −0.0075 rad, where 5 % of α is
+    0.004° against the 0.019° the two trims differ by."""
     doc, out, _ = exported
     fdm = jsbsim_trimmed(out, V_mps)
     assert abs(fdm["atmosphere/rho-slugs_ft3"] * 515.3788 - 1.204) < 1e-3

@@ -12,6 +12,7 @@ import pytest
 from test_dyn_support import block, flat_plate, pose, wing
 
 from wingstudio import cli
+from wingstudio.aero.configuration import run_cases
 from wingstudio.dynamics import Simulation
 from wingstudio.dynamics.atmosphere import Atmosphere, Gust, ground_effect_factors
 from wingstudio.dynamics.simulation import RHO_KG_M3
@@ -89,30 +90,42 @@ def _pitching_moment_line(sim: Simulation, alpha_rad: float, z_cg_m: float
     return M[0], M[1] - M[0]
 
 
-@pytest.mark.parametrize("name", sorted(MODELS))
-def test_simulated_neutral_point_is_avls(name) -> None:
-    """The point about which the simulator's pitching moment does not change with α (from its
-    loads at α = ±1°, thrust off, joints at 0) is AVL's neutral point within 1 % of c̄ (issue 12)
-    for the glider; the plane's bound records what holds.
+GAMMA_RAD = {"glider": None, "plane": 0.0}
+"""The flight each sample is trimmed for (sample_models/generate.py): the glider on its natural
+glide, the plane level."""
 
-    Measured on 2026-12-16: glider −0.06 % (−1.2 % before its wing's own moment was taken about
-    its quarter chord: the forward tilt of its lift, 3 cm above the root, was counted twice), plane
-    −1.20 %: its NACA 2412 table (XFOIL at Re 1.4·10⁵) has 8 % less than AVL's slope where the
-    wing flies, because the section slope fitted through XFOIL's laminar-bubble jump is 8.0/rad
-    (5.4/rad either side of it). A median section slope puts the plane at −0.10 % but moves the
-    JSBSim doublet comparison past its bound (docs/aero.md, "Neutral point")."""
+
+@pytest.mark.parametrize("at", ["zero", "trim"])
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_simulated_neutral_point_is_avls(name, at) -> None:
+    """The point about which the simulator's pitching moment does not change with α (from its
+    loads at α ± 1°, thrust off, joints at 0) is AVL's neutral point at the same α (its stability
+    derivatives) within 1 % of c̄ (issue 12), at α = 0 and at the sample's trim α.
+
+    Measured on 2026-12-16 (α = 0 / trim): glider −0.06 % / +0.28 % (−1.2 % at α = 0 before its
+    wing's own moment was taken about its quarter chord: the forward tilt of its lift, 3 cm above
+    the root, was counted twice), plane −0.10 % / −0.04 % (−1.20 % / −5 % while the section slope
+    of its NACA 2412 table was a least-squares line through XFOIL's laminar-bubble jump; it is now
+    the median of the polar's point-to-point slopes, docs/aero.md, "Neutral point")."""
     doc = Document.load(MODELS[name])
     config, _ = aircraft_setup(doc)
     assert config.program.startswith("AVL") and config.neutral_point_x_m is not None
     sim = aircraft_simulation(doc, planar=True)
+    if at == "zero":
+        alpha_rad, x_avl = 0.0, config.neutral_point_x_m
+    else:
+        alpha_rad = trim(sim, gamma_rad=GAMMA_RAD[name]).alpha_rad
+        files = {k: v for k, v in config.files.items() if k != "config.avl"}
+        run = run_cases([(config.files["config.avl"], files, [{"alpha": math.degrees(alpha_rad)}])])
+        x_avl = -run[0][0]["stab"]["neutral point"]  # AVL's X is aft
     z_cg = float(mass_properties(doc).p_RoCm_R[2])
-    (a0, a1), (b0, b1) = (_pitching_moment_line(sim, math.radians(a), z_cg) for a in (-1.0, 1.0))
+    (a0, a1), (b0, b1) = (_pitching_moment_line(sim, alpha_rad + math.radians(d), z_cg)
+                          for d in (-1.0, 1.0))
     x_np = -(b0 - a0) / (b1 - a1)  # d/dα (M0 + M1 x) = 0
-    error = (x_np - config.neutral_point_x_m) / config.reference_chord_m
-    print(f"{name}: simulated neutral point {x_np:+.4f} m, AVL's "
-          f"{config.neutral_point_x_m:+.4f} m: {100 * error:+.2f} % of c̄ "
-          f"{config.reference_chord_m:.4f} m")
-    assert abs(error) < {"glider": 0.01, "plane": 0.013}[name]
+    error = (x_np - x_avl) / config.reference_chord_m
+    print(f"{name} at α {math.degrees(alpha_rad):+.2f}°: simulated neutral point {x_np:+.4f} m, "
+          f"AVL's {x_avl:+.4f} m: {100 * error:+.2f} % of c̄ {config.reference_chord_m:.4f} m")
+    assert abs(error) < 0.01
 
 
 def test_drakes_plane_trims_level_at_14_mps_below_full_thrust(capsys) -> None:

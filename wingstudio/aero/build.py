@@ -63,9 +63,11 @@ MAX_SECTION_STALL_DEG = 25.0
 """Sections are analysed to at most this angle; larger stall angles are clipped (warning)."""
 MAX_XFOIL_POINTS = 300
 """Coordinate files are thinned to this many points for XFOIL (its buffer holds a few hundred)."""
-MODEL_VERSION = "7"
+MODEL_VERSION = "8"
 """Bump when the composition changes, to invalidate cached tables."""
 SECTION_STEP_DEG = 0.5
+SECTION_SLOPE_WINDOW_DEG = 5.0
+"""The section slope is the median slope of the polar within this angle of its least |c_l|."""
 POST_STALL_MODELS = (None, "finite", "drake")
 
 
@@ -488,14 +490,20 @@ def _wing_lifting_line(spec: WingSpec, section_slope_per_rad: float, reason: str
 
 
 def section_slope(alpha_rad: np.ndarray, cl: np.ndarray) -> tuple[float, float]:
-    """Lift slope (per rad) and zero-lift angle (rad) of a polar: a line through the points
-    within 5° of the angle of least |c_l|."""
-    centre = alpha_rad[np.argmin(np.abs(cl))]
-    near = np.abs(alpha_rad - centre) <= np.radians(5.0) + 1e-9
-    if np.count_nonzero(near) < 2:
-        near = np.ones_like(alpha_rad, dtype=bool)
-    slope, intercept = np.polyfit(alpha_rad[near], cl[near], 1)
-    return float(slope), float(-intercept / slope)
+    """Lift slope (per rad) and zero-lift angle (rad) of a polar.
+
+    The slope is the median of the point-to-point slopes dc_l/dα whose segments' mid-angles lie
+    within :data:`SECTION_SLOPE_WINDOW_DEG` of the angle of least |c_l|; the zero-lift angle is
+    where the line of that slope through the point of least |c_l| crosses zero. The median, unlike
+    a least-squares line, is the slope of the polar's linear stretches when a laminar-bubble jump
+    (XFOIL's NACA 2412 at Re 1.4·10⁵: 16/rad over 1°) or a flat spot takes fewer than half of the
+    window's segments (docs/aero.md, "Neutral point")."""
+    centre = int(np.argmin(np.abs(cl)))
+    slopes = np.diff(cl) / np.diff(alpha_rad)
+    mid_rad = 0.5 * (alpha_rad[1:] + alpha_rad[:-1])
+    near = np.abs(mid_rad - alpha_rad[centre]) <= np.radians(SECTION_SLOPE_WINDOW_DEG) + 1e-9
+    slope = float(np.median(slopes[near] if np.any(near) else slopes))
+    return slope, float(alpha_rad[centre] - cl[centre] / slope)
 
 
 # ---------------------------------------------------------------------------------------------
