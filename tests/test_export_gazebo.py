@@ -12,7 +12,7 @@ from conftest import SAMPLE_GLIDER, SAMPLE_PLANE
 from lxml import etree
 
 from wingstudio.export.gazebo import export_gazebo, plugin_force
-from wingstudio.flight import aircraft_setup
+from wingstudio.flight import aircraft_setup, body_poses
 from wingstudio.model import Document
 from wingstudio.model.views import matrix_rpy, rpy_matrix
 
@@ -49,7 +49,9 @@ def test_fit_error_is_printed_per_surface_and_plate_fits_are_poor_where_the_line
     doc = Document.load(SAMPLE_GLIDER)
     _, fits, _ = export_gazebo(doc, tmp_path / "out")
     config, _ = aircraft_setup(doc)
-    pitch_urdf = {w.element.name: matrix_rpy(w.X_BW[:3, :3])[1] for w in doc.simulation_view().wings}
+    model = doc.simulation_view()
+    X_RB = body_poses(model)  # a surface's incidence may be in its joint's origin (the glider's tail)
+    pitch_urdf = {w.element.name: matrix_rpy((X_RB[w.body] @ w.X_BW)[:3, :3])[1] for w in model.wings}
     for fit in fits:
         line = fit.error_line()
         assert line.startswith(fit.surface) and "CL RMS" in line and "CD RMS" in line
@@ -59,7 +61,7 @@ def test_fit_error_is_printed_per_surface_and_plate_fits_are_poor_where_the_line
         assert np.abs(d[inside, 0]).max() < 0.1 * np.abs(fit.table[inside, 0]).max()
         # ...and a symmetric plate's zero-lift angle is zero alone, and behind the wing the α at
         # which the downwash ε₀ + dε/dα·α_wing cancels it: α = ε₀ + dε/dα·(α + Δ), Δ the wing's α
-        # less the tail's (their incidences: a URDF pitch lowers α)
+        # less the tail's (their incidences in the root frame, joints at 0: a URDF pitch lowers α)
         d = config.downwash.get(fit.surface)
         expected = 0.0
         if d is not None:
