@@ -127,6 +127,23 @@ def test_prestall_combines_avl_slope_with_xfoil_section(naca0012_wing):
         assert profile == pytest.approx(np.interp(alpha_e, polar.alpha_deg, polar.CD), rel=0.05)
 
 
+def test_section_slope_is_the_polars_linear_stretch_not_its_bubble_jump(all_tables):
+    """The sample plane's NACA 2412 at Re 1.4·10⁵: XFOIL's polar jumps (laminar bubble) between
+    −2° and 0°; the section slope of the composition is the slope of the straight stretch beside
+    it (a least-squares line over 0–5°, where the wing flies), not a line through the jump."""
+    from wingstudio.aero.airfoils import naca_coordinates
+    from wingstudio.aero.xfoil import run_polar
+
+    spec = next(s for s in ALL_WINGS if s.name == "plane/left_wing_force")
+    slope = all_tables[spec.name].provenance.figures["CL_alpha_section_per_rad"]
+    polar = run_polar(naca_coordinates("2412"), spec.reynolds, spec.mach, 12.0)
+    alpha = np.radians(polar.alpha_deg)
+    stretch = (polar.alpha_deg >= 0.0) & (polar.alpha_deg <= 5.0)
+    assert slope == pytest.approx(np.polyfit(alpha[stretch], polar.CL[stretch], 1)[0], rel=0.03)
+    through_jump = np.abs(polar.alpha_deg - polar.alpha_deg[np.argmin(np.abs(polar.CL))]) <= 5.0
+    assert np.polyfit(alpha[through_jump], polar.CL[through_jump], 1)[0] > 1.3 * slope  # the jump
+
+
 def _sheldahl() -> np.ndarray:
     path = REFERENCE / "sheldahl_klimas_naca0012_Re3.6e5_m180to180.csv"
     lines = [line for line in path.read_text().splitlines() if not line.startswith("#")]

@@ -25,8 +25,8 @@ def doublet(t: float) -> float:
 
 
 ELEVATOR_NEAR_ZERO_RAD = 1e-4
-"""At the nominal 11 m/s the redesigned plane trims with its elevator 0.02° from zero, where 5 %
-is 1e-5 rad, below what the two engines' gravity (JSBSim's 9.806 m/s² at 45° latitude against
+"""At the nominal 11 m/s the redesigned plane trims with its elevator 0.007° from zero, where 5 %
+is 6e-6 rad, below what the two engines' gravity (JSBSim's 9.806 m/s² at 45° latitude against
 9.81) moves it; there the elevator is compared to 1e-4 rad (0.006°) instead."""
 
 
@@ -59,8 +59,9 @@ def test_jsbsim_trim_agrees_with_wingstudio_trim(exported, V_mps: float) -> None
     aircraft the simulator flies, at the nominal speed and on either side of it (elevator up and
     down by more than 0.01 rad). Since the plane's wing table has AVL's slope (2026-12-16) it trims
     at 11 m/s with α 1.6°, not 3.3°, so the fast point is 13.5 m/s (α −0.66°, elevator −0.011
-    rad): at the former 12.5 m/s its α is 0.07° and the elevator −0.0075 rad, where 5 % of α is
-    0.004° against the 0.019° the two trims differ by."""
+    rad): at the former 12.5 m/s its α is 0.09° and the elevator −0.0075 rad, where 5 % of α is
+    0.004° against the 0.019° the two trims differ by (0.014° of it the wings' servo flex,
+    which JSBSim's rigid aircraft lacks: docs/export-jsbsim.md)."""
     doc, out, _ = exported
     fdm = jsbsim_trimmed(out, V_mps)
     assert abs(fdm["atmosphere/rho-slugs_ft3"] * 515.3788 - 1.204) < 1e-3
