@@ -56,3 +56,22 @@ def test_simulate_pitch_is_nose_up_positive(tmp_path: Path) -> None:
     sim = Simulation(Document.load(model))
     sim.reset(sim.initial_state(rpy_rad=(0.0, -math.radians(5.0), 0.0)))
     assert sim.root_pose()[2, 0] == pytest.approx(math.sin(math.radians(5.0)))  # nose (+x) up
+
+
+@pytest.mark.parametrize("args", [["--help"], ["perch", "--help"], ["export-to", "--help"],
+                                  ["study", "--help"]])
+def test_help_loads_no_numerical_library(args: list[str]) -> None:
+    """``--help`` (and a command's) registers every command's options without importing NumPy,
+    SciPy, CasADi, numba, DART, Ray or viser (issue 10's lazy imports; the plan and export layers'
+    options live in modules that import none of them)."""
+    import subprocess
+    import sys
+
+    heavy = ("numpy", "scipy", "casadi", "numba", "dartpy", "ray", "viser", "lxml")
+    code = ("import sys\nfrom wingstudio.cli import main\ntry:\n    main(sys.argv[1:])\n"
+            "except SystemExit:\n    pass\n"
+            f"print(sorted(m for m in {heavy!r} if m in sys.modules))\n")
+    done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "[]"

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -472,13 +471,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(fn=cmd_export_to)
     sp = model_cmd("perch", "plan a perching manoeuvre (direct collocation) and fly it in DART",
                    cmd_perch)
-    add_perch_arguments: Callable[[argparse.ArgumentParser], None] | None
-    try:
-        from .plan.cli import add_perch_arguments
-    except ImportError:  # the plan layer cannot import (casadi missing): say so when used
-        add_perch_arguments = None
-    if add_perch_arguments is not None:
-        add_perch_arguments(sp)
+    from .plan.options import add_perch_arguments
+
+    add_perch_arguments(sp)
     from .study.cli import add_study_arguments
 
     sp = sub.add_parser("study", help="parameter sweeps and Monte Carlo on Ray: run, show, plot")

@@ -9,6 +9,20 @@ point per surface). The engines are optional
 extras (``[drake]``, ``[jsbsim]``, ``[mujoco]``), imported only by the module that needs them.
 """
 
-from .common import ExportError
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .common import ExportError
 
 __all__ = ["ExportError"]
+
+
+def __getattr__(name: str) -> Any:
+    """``ExportError`` loads with its module on first use (``wingstudio --help`` imports no NumPy)."""
+    if name == "ExportError":
+        from .common import ExportError
+
+        return ExportError
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -10,10 +10,10 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from wingstudio.model import Document
-
-from .common import ExportError
+if TYPE_CHECKING:  # loaded by the commands, not by ``wingstudio --help``
+    from wingstudio.model import Document
 
 TARGETS = ("drake", "jsbsim", "mujoco", "gazebo")
 
@@ -53,6 +53,7 @@ def _mujoco(doc: Document, out: Path) -> list[str]:
 def _jsbsim(doc: Document, out: Path) -> list[str]:
     import jsbsim
 
+    from .common import ExportError
     from .jsbsim import export_jsbsim
 
     result = export_jsbsim(doc, out)
@@ -82,6 +83,8 @@ def export_to(doc: Document, target: str, out_dir: str | Path) -> list[str]:
     """Export ``doc`` for ``target`` (one of :data:`TARGETS`) into ``out_dir``, load it back in
     that engine, and return the report lines; raises :class:`ExportError` for what the target
     cannot express."""
+    from .common import ExportError
+
     if target not in TARGETS:
         raise ExportError(f"no export target {target!r}; the targets are {', '.join(TARGETS)}")
     run = {"drake": _drake, "jsbsim": _jsbsim, "mujoco": _mujoco, "gazebo": _gazebo}[target]
@@ -90,6 +93,10 @@ def export_to(doc: Document, target: str, out_dir: str | Path) -> list[str]:
 
 def export_to_main(args: argparse.Namespace) -> int:
     """Run ``export-to``; 0 on success, 2 for a model the target cannot express."""
+    from wingstudio.model import Document
+
+    from .common import ExportError
+
     doc = Document.load(args.model, allow_outside=getattr(args, "allow_outside", False))
     try:
         lines = export_to(doc, args.target, args.output)

@@ -21,20 +21,10 @@ import numpy as np
 from .collocation import Plan, PlanError, solve
 from .dynamics import PlanarDynamics
 from .fly import FlightResult, fly, monte_carlo, tvlqr
+from .options import add_perch_arguments
 from .problem import BUNDLED_PROBLEMS, PlanInputError, bundled_problem, load_problem
 
 __all__ = ["add_perch_arguments", "csv_columns", "perch_main", "plot_plan", "write_csv"]
-
-
-def add_perch_arguments(parser: argparse.ArgumentParser) -> None:
-    """Register the ``perch`` options on a sub-command parser that already has ``model``."""
-    parser.add_argument("--problem", type=Path, default=None,
-                        help="problem TOML, or a bundled problem's name (perching, "
-                             "perching-margin; default: perching)")
-    parser.add_argument("--out", type=Path, default=None, help="write the plan: .csv or .npz")
-    parser.add_argument("--plot", type=Path, default=None, help="plot x, z, pitch, α, elevator")
-    parser.add_argument("--monte-carlo", type=int, default=0, metavar="N",
-                        help="fly N perturbed starts open loop and with TVLQR")
 
 
 def csv_columns(dyn: PlanarDynamics) -> list[str]:
