@@ -471,9 +471,13 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(fn=cmd_export_to)
     sp = model_cmd("perch", "plan a perching manoeuvre (direct collocation) and fly it in DART",
                    cmd_perch)
-    from .plan.options import add_perch_arguments
-
-    add_perch_arguments(sp)
+    sp.add_argument("--problem", type=Path, default=None,
+                    help="problem TOML, or a bundled problem's name (perching, perching-margin; "
+                         "default: perching)")
+    sp.add_argument("--out", type=Path, default=None, help="write the plan: .csv or .npz")
+    sp.add_argument("--plot", type=Path, default=None, help="plot x, z, pitch, α, elevator")
+    sp.add_argument("--monte-carlo", type=int, default=0, metavar="N",
+                    help="fly N perturbed starts open loop and with TVLQR")
     from .study.cli import add_study_arguments
 
     sp = sub.add_parser("study", help="parameter sweeps and Monte Carlo on Ray: run, show, plot")

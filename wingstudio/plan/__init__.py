@@ -14,31 +14,26 @@ Example::
     print(fly(dyn, plan, controller=tvlqr(dyn, plan)).miss_m)
 """
 
-from __future__ import annotations
-
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:  # the names, for type checkers; at run time each loads on first use
-    from .collocation import Cancelled, Plan, PlanError, Transcription, solve
-    from .dynamics import DynamicsSample, PlanarDynamics
-    from .fly import (
-        TVLQR,
-        FlightResult,
-        fly,
-        monte_carlo,
-        perched,
-        similar_speed_mps,
-        tvlqr,
-        wing_loading_Npm2,
-    )
-    from .problem import (
-        BUNDLED_PROBLEMS,
-        PlanInputError,
-        Problem,
-        bundled_problem,
-        load_problem,
-        start_problem,
-    )
+from .collocation import Cancelled, Plan, PlanError, Transcription, solve
+from .dynamics import DynamicsSample, PlanarDynamics
+from .fly import (
+    TVLQR,
+    FlightResult,
+    fly,
+    monte_carlo,
+    perched,
+    similar_speed_mps,
+    tvlqr,
+    wing_loading_Npm2,
+)
+from .problem import (
+    BUNDLED_PROBLEMS,
+    PlanInputError,
+    Problem,
+    bundled_problem,
+    load_problem,
+    start_problem,
+)
 
 __all__ = [
     "BUNDLED_PROBLEMS",
@@ -63,23 +58,3 @@ __all__ = [
     "tvlqr",
     "wing_loading_Npm2",
 ]
-
-_WHERE = {
-    "BUNDLED_PROBLEMS": "problem", "PlanInputError": "problem", "Problem": "problem",
-    "bundled_problem": "problem", "load_problem": "problem", "start_problem": "problem",
-    "Cancelled": "collocation", "Plan": "collocation", "PlanError": "collocation",
-    "Transcription": "collocation", "solve": "collocation", "DynamicsSample": "dynamics",
-    "PlanarDynamics": "dynamics", "FlightResult": "fly", "TVLQR": "fly", "fly": "fly",
-    "monte_carlo": "fly", "perched": "fly", "similar_speed_mps": "fly", "tvlqr": "fly",
-    "wing_loading_Npm2": "fly",
-}
-
-
-def __getattr__(name: str) -> Any:
-    """Import the module that defines ``name`` when it is first used (``wingstudio --help`` and
-    the options of ``perch`` load no solver)."""
-    if name in _WHERE:
-        from importlib import import_module
-
-        return getattr(import_module(f".{_WHERE[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -21,10 +21,9 @@ import numpy as np
 from .collocation import Plan, PlanError, solve
 from .dynamics import PlanarDynamics
 from .fly import FlightResult, fly, monte_carlo, tvlqr
-from .options import add_perch_arguments
 from .problem import BUNDLED_PROBLEMS, PlanInputError, bundled_problem, load_problem
 
-__all__ = ["add_perch_arguments", "csv_columns", "perch_main", "plot_plan", "write_csv"]
+__all__ = ["csv_columns", "perch_main", "plot_plan", "write_csv"]
 
 
 def csv_columns(dyn: PlanarDynamics) -> list[str]:
