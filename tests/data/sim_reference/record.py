@@ -1,10 +1,17 @@
 """Record the reference trajectories ``single_point.npz`` that ``tests/test_dyn_strips.py`` holds
 the strip model with one strip per wing to (1e-9).
 
-Provenance: run once, on 2026-12-16, on the code of commit 63cde8e (branch main at the time), whose
+Provenance: run on 2026-12-16 on the code of commit 63cde8e (branch main at the time), whose
 simulator evaluated each wing at one point (its origin) in an inline loop in
 ``wingstudio/dynamics/simulation.py``. Re-running it on later code records that code instead, so
-do not: the file is the record of the old model. The aero layer of that commit ended every
+do not: the file is the record of the old model. Re-recorded once the same day, when issue 12
+changed how a section's lift slope is read from its polar (``aero.build.section_slope``: the
+median of the point-to-point slopes, not a least-squares line; airfoil tables changed, so the
+old recording no longer flew today's tables): the version of this script at commit aecfb57, run in
+a worktree of 63cde8e with only ``section_slope`` replaced by today's (and its ``MODEL_VERSION``
+changed, with an empty cache). Run that way with the old ``section_slope`` it reproduces the first
+recording bit for bit; with the new one, only the cases with airfoil wings changed (Plane.URDF,
+the sample plane). The aero layer of that commit ended every
 profile's table with Drake's flat-plate post-stall (``C_L = sin 2α``, ``C_D = 2 sin²α``); since
 issue 12 airfoil profiles default to the finite-wing post-stall, so :func:`cases` builds the file
 models' tables with ``post_stall="drake"``, the tables the recording flew. Run from the
