@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import re
 import time
 from pathlib import Path
 
@@ -213,3 +214,88 @@ def test_sliders_rebuilt_for_a_new_input_keep_the_old_values(plane: Studio) -> N
     assert live.sim.input_names[-2:] == ["propeller", added]
     assert live.sim.input[-2] == 0.5, "the propeller slider kept its value"
     assert live._sliders[added][1].value == 0.0
+
+
+def _fly_to(studio: Studio, t_s: float) -> None:
+    live = studio.live
+    live._pause_at.value = t_s
+    live._factor.value = 4.0
+    live.reset().result(timeout=120)
+    live.play().result(timeout=10)
+    _wait_state(studio, "paused", 60.0)
+
+
+def test_atmosphere_fields_fly_the_gust_turbulence_and_ground_effect_of_the_cli(
+    glider: Studio,
+) -> None:
+    """The Fly tab's Atmosphere fields reach the run exactly as `simulate --gust --turbulence
+    --seed --ground` builds them: the same flight as a simulation built by hand from the CLI's
+    texts, a seed that repeats, and a bad gust refused with its reason."""
+    from wingstudio.dynamics.atmosphere import Gust, Turbulence, atmosphere_of
+    from wingstudio.flight import aircraft_simulation
+
+    live = glider.live
+    live._height.value = 30.0
+    live._gust_amplitude.value = 3.0
+    live._gust_length.value = 20.0
+    live._gust_direction.value = "0:0:1"
+    live._gust_start.value = 0.2
+    _fly_to(glider, 0.6)
+    assert live.sim.atmosphere.gusts == (Gust(3.0, 20.0, (0.0, 0.0, 1.0), 0.2),)
+    wind = re.search(r"wind at the aircraft \(([-+.\d]+), ([-+.\d]+), ([-+.\d]+)\) m/s",
+                     live._readout.content)
+    assert wind is not None, live._readout.content
+    assert float(wind[1]) == 0.0 and float(wind[2]) == 0.0 and 0.0 < float(wind[3]) <= 3.0
+
+    flown = np.r_[live.sim.state.q, live.sim.state.v]
+
+    # the same flight by hand, with and without the CLI's gust. Reading the loads (as drawing
+    # does, at whatever frames the wall clock gives) moves a gust's flight by ~1e-5 (the
+    # airspeed the atmosphere advances with is the last one computed), so the studio's flight
+    # is compared with the gust's effect, not to the last digit
+    model = glider.session.doc.simulation_view()
+    span_m = max(w.element.span_m for w in model.wings)
+    by_hand = {}
+    for gusts in ([], ["3,20,0:0:1,0.2"]):
+        sim = aircraft_simulation(model, ground_z_m=0.0, atmosphere=atmosphere_of(
+            gusts, None, 0, wingspan_m=span_m, altitude_m=30.0))
+        sim.reset(live.setup.state(sim, {}))
+        sim.set_input(dict(zip(live.sim.input_names, live.sim.input, strict=True)))
+        for _ in range(round(0.6 / sim.dt_s)):
+            sim.step()
+        by_hand[bool(gusts)] = np.r_[sim.state.q, sim.state.v]
+    gust_effect = np.abs(by_hand[True] - by_hand[False]).max()
+    assert gust_effect > 1e-2
+    assert np.abs(flown - by_hand[True]).max() < 0.01 * gust_effect
+
+    live._gust_amplitude.value = 0.0
+    live._turbulence.value = "moderate"
+    live._seed.value = 3
+    _fly_to(glider, 0.3)
+    assert live.sim.atmosphere.gusts == ()
+    assert live.sim.atmosphere.turbulence == Turbulence("moderate", 3, span_m, 30.0)
+    flights = [np.r_[live.sim.state.q, live.sim.state.v]]
+    for seed in (3, 4):
+        live._seed.value = seed
+        _fly_to(glider, 0.3)
+        flights.append(np.r_[live.sim.state.q, live.sim.state.v])
+    other_seed = np.abs(flights[2] - flights[0]).max()
+    assert other_seed > 1e-3
+    assert np.abs(flights[1] - flights[0]).max() < 0.01 * other_seed, "a seed repeats its flight"
+
+    live._turbulence.value = "none"
+    live._height.value = 0.4
+    heights = {}
+    for on in (False, True):
+        live._ground_effect.value = on
+        _fly_to(glider, 0.5)
+        heights[on] = live.sim.root_pose()[2, 3]
+        assert ("ground effect on" in live._readout.content) == on
+    assert heights[True] > heights[False] + 1e-3, "more lift near the ground"
+
+    live._gust_amplitude.value = 3.0
+    live._gust_direction.value = "0:0"
+    live.reset().result(timeout=120)
+    assert live.state == "error"
+    assert "the Atmosphere fields: bad gust" in live._status.content
+    assert "dx:dy:dz" in live._status.content

@@ -79,6 +79,7 @@ __all__ = [
     "Turbulence",
     "dryden_psd",
     "dryden_scales",
+    "atmosphere_of",
     "ground_effect_factors",
     "mccormick_phi",
     "parse_gust",
@@ -429,6 +430,21 @@ class Atmosphere:
 
 
 # --- ground effect ----------------------------------------------------------------------------
+
+
+def atmosphere_of(gusts: Sequence[str], turbulence: str | None, seed: int, wingspan_m: float,
+                  altitude_m: float = 10.0) -> Atmosphere | None:
+    """The atmosphere ``simulate --gust ... --turbulence I --seed N`` asks for (the studio's Fly
+    tab builds its own from the same texts), or ``None`` for still air: ``gusts`` in
+    :func:`parse_gust`'s syntax, ``turbulence`` an intensity of :data:`INTENSITIES` or ``None``,
+    ``wingspan_m`` the aircraft's span (its roll gradient) and ``altitude_m`` its height above
+    the ground. Raises ``ValueError`` naming the bad gust or intensity."""
+    if not gusts and not turbulence:
+        return None
+    parsed = [parse_gust(text) for text in gusts]
+    field = (Turbulence(turbulence, seed, wingspan_m=wingspan_m, altitude_m=altitude_m)
+             if turbulence else None)
+    return Atmosphere(gusts=parsed, turbulence=field)
 
 
 def mccormick_phi(height_over_span: np.ndarray) -> np.ndarray:

@@ -142,18 +142,11 @@ def _atmosphere(args: argparse.Namespace, model: Any) -> Any:
     """The atmosphere the gust and turbulence options ask for, or ``None`` for still air."""
     if not (args.gust or args.turbulence):
         return None
-    try:
-        from .atmosphere import Atmosphere, Turbulence, parse_gust
-    except ImportError as exc:
-        raise ValueError(f"--gust and --turbulence need wingstudio.dynamics.atmosphere: {exc}"
-                         ) from None
+    from .atmosphere import atmosphere_of
 
-    gusts = [parse_gust(text) for text in args.gust]
     span = max((w.element.span_m for w in model.wings), default=1.0)
-    turbulence = (Turbulence(args.turbulence, args.seed, wingspan_m=span,
-                             altitude_m=max(args.height, 1.0) if args.ground else 10.0)
-                  if args.turbulence else None)
-    return Atmosphere(gusts=gusts, turbulence=turbulence)
+    return atmosphere_of(args.gust, args.turbulence, args.seed, wingspan_m=span,
+                         altitude_m=max(args.height, 1.0) if args.ground else 10.0)
 
 
 def _start_from_trim(sim: Simulation, args: argparse.Namespace, inputs: dict[str, float],

@@ -38,7 +38,7 @@ from .export_panel import add_export_panel
 from .flight_panel import FlightPanel
 from .gizmo import SelectionGizmo
 from .inspector import Inspector
-from .live import DRAG_RGB, LIFT_RGB, THRUST_RGB, LivePanel
+from .live import DRAG_RGB, LIFT_RGB, SLIPSTREAM_RGB, THRUST_RGB, LivePanel
 from .meshes import MeshLibrary, pick_point
 from .opening import unpack_model
 from .plan_panel import PlanPanel
@@ -618,7 +618,9 @@ def arrow_legend() -> str:
         return f'<span style="color: rgb({r},{g},{b})">■</span> {name}'
 
     return (f"**Arrows** at each wing and thruster: {swatch(LIFT_RGB, 'lift')} · "
-            f"{swatch(DRAG_RGB, 'drag')} · {swatch(THRUST_RGB, 'thrust')}; an arrow as long as "
+            f"{swatch(DRAG_RGB, 'drag')} · {swatch(THRUST_RGB, 'thrust')} · "
+            f"{swatch(SLIPSTREAM_RGB, 'moving air')} (wind, gust, turbulence, propwash: where it "
+            "goes in 50 ms); a force arrow as long as "
             "0.4 × the model's size is its weight (× *arrow scale*).")
 
 

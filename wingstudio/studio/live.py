@@ -46,6 +46,7 @@ from wingstudio.dynamics import (
     State,
     WorldError,
 )
+from wingstudio.dynamics.atmosphere import INTENSITIES, Atmosphere, atmosphere_of
 from wingstudio.dynamics.flightrun import PLOT_POINTS, FlightRun, Frame, Telemetry
 from wingstudio.dynamics.world import GRAVITY_MPS2
 from wingstudio.flight import aircraft_simulation
@@ -68,6 +69,8 @@ TRAIL_CHUNK = 64
 GROUND_Z_M = 0.0
 SLIPSTREAM_S = 0.05
 """A slipstream arrow is the air's velocity times this (s): the distance it moves in 50 ms."""
+
+NO_TURBULENCE = "none"
 
 _Color = Literal["red", "yellow", "blue"]  # of a notification
 
@@ -92,6 +95,17 @@ class FlightSetup:
     pitch_up_deg: float = 0.0
     planar: bool = False
     gamma_deg: float = 0.0  # flight-path angle, climb positive: the velocity's direction
+    gusts: tuple[str, ...] = ()  # 1−cos gusts in `simulate --gust` syntax (amp,length,dx:dy:dz,start)
+    turbulence: str | None = None  # Dryden intensity (light, moderate, severe) or None
+    seed: int = 0  # of the turbulence
+    ground_effect: bool = False  # each wing's lift and induced drag from its height over span
+
+    def atmosphere(self, model: SimModel) -> Atmosphere | None:
+        """The air of this setup (``None``: still), built as ``simulate --gust --turbulence
+        --seed`` builds it; ``ValueError`` names a bad gust."""
+        span_m = max((w.element.span_m for w in model.wings), default=1.0)
+        return atmosphere_of(self.gusts, self.turbulence, self.seed, wingspan_m=span_m,
+                             altitude_m=max(self.height_m, 1.0))
 
     def state(self, sim: Simulation, joint_positions: dict[str, float]) -> State:
         """The simulation's state for this setup, the joints at ``joint_positions`` (rad)."""
@@ -372,9 +386,16 @@ class LivePanel:
     @property
     def setup(self) -> FlightSetup:
         """The initial condition the panel's fields describe (used at the next reset)."""
+        amplitude = float(self._gust_amplitude.value)
+        gust = (f"{amplitude:g},{float(self._gust_length.value):g},"
+                f"{self._gust_direction.value.strip()},{float(self._gust_start.value):g}")
+        turbulence = self._turbulence.value
         return FlightSetup(float(self._speed.value), float(self._height.value),
                            float(self._pitch.value), self._mode.value == "planar (x-z)",
-                           float(self._gamma.value))
+                           float(self._gamma.value), gusts=(gust,) if amplitude != 0.0 else (),
+                           turbulence=None if turbulence == NO_TURBULENCE else turbulence,
+                           seed=int(self._seed.value),
+                           ground_effect=bool(self._ground_effect.value))
 
     def fly_from(self, setup: FlightSetup, inputs: dict[str, float],
                  joint_positions: dict[str, float] | None = None) -> concurrent.futures.Future:
@@ -446,6 +467,29 @@ class LivePanel:
             self._factor = gui.add_slider("speed (× real time)", 0.1, 4.0, 0.1, 1.0)
             self._arrow_scale = gui.add_slider("arrow scale (×)", 0.1, 10.0, 0.1, 1.0)
             self._follow = gui.add_checkbox("follow camera", True)
+        with gui.add_folder("Atmosphere", expand_by_default=False):
+            gui.add_markdown("Used at the next Reset (as `wingstudio simulate --gust "
+                             "--turbulence --seed --ground`).")
+            self._gust_amplitude = gui.add_number(
+                "gust amplitude (m/s, 0 = none)", 0.0, step=0.1,
+                hint="peak speed of a 1−cos discrete gust along its direction")
+            self._gust_length = gui.add_number("gust length (m)", 20.0, min=0.01, step=0.5,
+                                               hint="flight-path length over which it rises and falls")
+            self._gust_direction = gui.add_text(
+                "gust direction (world dx:dy:dz)", "0:0:1",
+                hint="the gust's direction in the world frame (x ahead at the start, y left, "
+                     "z up): 0:0:1 an upward gust")
+            self._gust_start = gui.add_number("gust start (s)", 1.0, min=0.0, step=0.1,
+                                              hint="when the gust front reaches the aircraft")
+            self._turbulence = gui.add_dropdown(
+                "turbulence", (NO_TURBULENCE, *INTENSITIES), initial_value=NO_TURBULENCE,
+                hint="Dryden turbulence of MIL-F-8785C at the start height")
+            self._seed = gui.add_number("turbulence seed", 0, min=0, step=1,
+                                        hint="the same seed flies through the same turbulence")
+            self._ground_effect = gui.add_checkbox(
+                "ground effect", False,
+                hint="each wing's lift rises and its induced drag falls near the ground "
+                     "(McCormick's factor of height over span)")
         self._play_button.on_click(lambda _: self.play())  # type: ignore[type-var]  # viser discards the callback's result, yet its stub wants None
         self._pause_button.on_click(lambda _: self.pause())  # type: ignore[type-var]  # viser discards the callback's result, yet its stub wants None
         self._step_button.on_click(lambda _: self.step())  # type: ignore[type-var]  # viser discards the callback's result, yet its stub wants None
@@ -557,7 +601,12 @@ class LivePanel:
             model = self.session.doc.simulation_view()
         self._status.content = "**Building the world** (coefficient tables, DART)…"
         setup = self.setup
-        sim = aircraft_simulation(model, planar=setup.planar, ground_z_m=GROUND_Z_M)
+        try:
+            atmosphere = setup.atmosphere(model)
+        except ValueError as exc:
+            raise SimulationError(f"the Atmosphere fields: {exc}") from None
+        sim = aircraft_simulation(model, planar=setup.planar, ground_z_m=GROUND_Z_M,
+                                  atmosphere=atmosphere, ground=setup.ground_effect)
         self._rebuild_sliders(model)
         if sim.wing_names != self.telemetry.wing_names:
             self._rebuild_plots(sim.wing_names)
@@ -654,7 +703,22 @@ class LivePanel:
                                                                               strict=True))
         return (f"t = {row[0]:.2f} s · height {row[2]:.2f} m · airspeed {row[1]:.2f} m/s · "
                 f"pitch {row[3]:+.1f}° nose up  \nα: {alphas or '—'}  \n"
-                f"inputs: {self._inputs_text()}  \n{self._speed_ratio_text()}")
+                f"inputs: {self._inputs_text()}  \n{self._air_text()}"
+                f"{self._speed_ratio_text()}")
+
+    def _air_text(self) -> str:
+        """The wind at the root origin now (world frame), when the run has an atmosphere, and
+        whether ground effect is on; a line of the readout (empty in still air)."""
+        sim, setup = self.sim, self._built_setup
+        if sim is None or setup is None:
+            return ""
+        words = []
+        if sim.atmosphere is not None:
+            w = sim.atmosphere.wind_W(sim.time_s, sim.root_pose()[:3, 3])
+            words.append(f"wind at the aircraft ({w[0]:+.2f}, {w[1]:+.2f}, {w[2]:+.2f}) m/s")
+        if setup.ground_effect:
+            words.append("ground effect on")
+        return " · ".join(words) + "  \n" if words else ""
 
     def _inputs_text(self) -> str:
         """The inputs the simulation is applying (clamped), in the sliders' units."""
