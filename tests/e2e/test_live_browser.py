@@ -185,3 +185,56 @@ def test_plane_thrust_raises_airspeed_then_edit_reset_play(
     assert page.get_by_text(re.compile("press Reset to fly it")).count() == 0
     shot(page, "03-flying-edited-model")
     page.close()
+
+
+WIND = re.compile(r"wind at the aircraft \(([-+]\d+\.\d+), ([-+]\d+\.\d+), ([-+]\d+\.\d+)\) m/s")
+
+
+def wind_readout(page) -> np.ndarray:
+    """The wind at the aircraft (world, m/s) the telemetry readout shows."""
+    return np.array([float(v) for v in WIND.search(page.get_by_text(WIND).first.inner_text())
+                     .groups()])
+
+
+def test_atmosphere_fields_fly_a_gust_then_turbulence(browser, model_copy, start_server,
+                                                      shot) -> None:
+    """The Fly tab's Atmosphere folder: an upward 1−cos gust lifts the air under the glider
+    after its start time (and the moving air is drawn), then moderate turbulence moves it in
+    every direction; both as `simulate --gust --turbulence` flies them."""
+    model = model_copy(GLIDER)
+    server = start_server(model)
+    page, wire = open_live(browser, server.url)
+    set_field(page, "initial height (m)", "30")
+    set_slider(page, "elevator_joint (deg)", "0")
+    page.get_by_text("Atmosphere", exact=True).click()
+    set_field(page, "gust amplitude (m/s, 0 = none)", "3")
+    set_field(page, "gust length (m)", "20")
+    direction = row_inputs(page, "gust direction (world dx:dy:dz)").first
+    direction.fill("0:0:1")
+    direction.press("Tab")
+    set_field(page, "gust start (s)", "0.5")
+    set_field(page, "pause at t (s, 0 = never)", "1")
+    page.get_by_role("button", name="Play").click()
+    page.get_by_text("Paused. t = 1.00 s").wait_for(timeout=120_000)
+    wait_until(lambda: page.get_by_text(WIND).count() > 0, 30, "the wind readout")
+    w = wind_readout(page)
+    assert w[0] == 0.0 and w[1] == 0.0 and 0.0 < w[2] <= 3.0, w   # up, at most its amplitude
+    drawn = arrows(page, wire)
+    assert len(drawn[-1]) > 4, "the moving air is drawn beside lift and drag of the two wings"
+    air = drawn[-1][4:]
+    vectors = air[:, 1] - air[:, 0]
+    assert np.allclose(vectors[:, :2], 0.0, atol=1e-6) and (vectors[:, 2] > 0).all()
+    shot(page, "04-gust")
+
+    set_field(page, "gust amplitude (m/s, 0 = none)", "0")
+    page.get_by_label("turbulence", exact=True).click()
+    page.get_by_role("option", name="moderate", exact=True).click()
+    set_field(page, "pause at t (s, 0 = never)", "0.5")
+    page.get_by_role("button", name="Reset", exact=True).click()
+    page.get_by_text(re.compile("Ready at t = 0")).wait_for(timeout=120_000)
+    page.get_by_role("button", name="Play").click()
+    page.get_by_text("Paused. t = 0.50 s").wait_for(timeout=120_000)
+    wait_until(lambda: page.get_by_text(WIND).count() > 0, 30, "the wind readout")
+    w = wind_readout(page)
+    assert (np.abs(w) > 0.0).all(), f"turbulence moves the air in every direction: {w}"
+    page.close()
