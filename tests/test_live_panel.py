@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import viser.transforms as tf
 
 from wingstudio.model import Document
 from wingstudio.studio import commands
@@ -299,3 +300,36 @@ def test_atmosphere_fields_fly_the_gust_turbulence_and_ground_effect_of_the_cli(
     assert live.state == "error"
     assert "the Atmosphere fields: bad gust" in live._status.content
     assert "dx:dy:dz" in live._status.content
+
+
+def test_replay_poses_the_aircraft_and_its_arrows_at_a_past_instant(glider: Studio) -> None:
+    """After a pause the replay slider poses the links and the arrows as they were: where the
+    recorder has the root then (interpolated between its 10 ms rows), and the arrows as drawn."""
+    live = glider.live
+    live._height.value = 30.0
+    live.set_input("elevator_joint", 0.0)
+    assert live._replay.disabled
+    _fly_to(glider, 1.0)
+    assert not live._replay.disabled and live._replay.max == pytest.approx(1.0)
+    assert live.replaying_s is None, "at the pause the scene shows the run as it is"
+    live.replay(0.5).result(timeout=30)
+    t_s = live.replaying_s
+    assert t_s is not None and abs(t_s - 0.5) < 0.1
+    assert f"**Replay** t = {t_s:.2f} s of 1.00 s" in live._status.content
+
+    rec = live.recorder
+    p_W = np.array([np.interp(t_s, rec.column("t"), rec.column(c)) for c in ("x", "y", "z")])
+    group = glider.server.scene.get_handle_by_name("/visual/fuselage")
+    X_rest = glider.view.X_WL["fuselage"]
+    R = tf.SO3(np.asarray(group.wxyz)).as_matrix()
+    p_drawn = R @ X_rest[:3, 3] + np.asarray(group.position)   # where the group puts the root
+    np.testing.assert_allclose(p_drawn, p_W, atol=2e-3)
+    arrows = np.asarray(glider.server.scene.get_handle_by_name("/live/arrows").points)
+    assert arrows[:, 0, 0].max() < p_W[0] + 1.0, "the arrows drawn at that instant, not at 1 s"
+    np.testing.assert_allclose(arrows[0, 0], live._frames[
+        [f.t_s for f in live._frames].index(t_s)].arrows[0][1], atol=1e-6)
+
+    live.play().result(timeout=10)
+    assert live.replaying_s is None
+    live.pause().result(timeout=10)
+    assert live._replay.max > 1.0

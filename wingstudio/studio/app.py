@@ -42,7 +42,7 @@ from .live import DRAG_RGB, LIFT_RGB, SLIPSTREAM_RGB, THRUST_RGB, LivePanel
 from .meshes import MeshLibrary, pick_point
 from .opening import unpack_model
 from .plan_panel import PlanPanel
-from .scene import SceneView, collision_legend
+from .scene import SceneView, collision_legend, framing
 from .selection import Selection, all_selections
 from .session import Change, EditSession
 from .study_panel import StudyPanel
@@ -62,7 +62,6 @@ FLY_START = ("**Start here:** *Fly from trim* finds the trim (inputs and attitud
              "below with the inputs as they are set: at elevator 0 most models are not trimmed "
              "and dive or stall within seconds.")
 AERO_PANEL_WIDTH_PX = 560
-FOV_DEG = 75.0   # viser's default vertical field of view
 MIRROR_TOLERANCE = 0.02   # mirrored links' origins may differ by this (× the model's size)
 DEFAULT_MODEL = sample_model("glider", "glider.urdf")
 BUNDLED_MODELS = {  # the start page's models, by name (sample_models/README.md describes them)
@@ -546,13 +545,7 @@ class Studio:
     def _framing(self, selection: Selection | None) -> tuple[np.ndarray, np.ndarray]:
         """Camera target and position (world) that show ``selection`` (None: the whole model)
         from the front-left-above, its bounding sphere filling the view."""
-        points_W = self._points_W(selection)
-        lo, hi = points_W.min(axis=0), points_W.max(axis=0)
-        centre = (lo + hi) / 2
-        radius_m = max(float(np.linalg.norm(hi - lo)) / 2, 0.05 * (self.view.scale_m or 1.0))
-        direction = np.array([0.9, 1.1, 0.8]) / np.linalg.norm([0.9, 1.1, 0.8])
-        distance_m = radius_m / np.tan(np.radians(FOV_DEG) / 2) * 1.1
-        return centre, centre + distance_m * direction
+        return framing(self._points_W(selection), 0.05 * (self.view.scale_m or 1.0))
 
     def _points_W(self, selection: Selection | None) -> np.ndarray:
         """Corner points (world) of what ``selection`` covers: its link's meshes, or the

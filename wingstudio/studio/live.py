@@ -53,7 +53,7 @@ from wingstudio.flight import aircraft_simulation
 from wingstudio.model import ModelError
 from wingstudio.model.sim import SimModel
 
-from .scene import SceneView
+from .scene import SceneView, framing
 from .session import Change, EditSession
 
 LIFT_RGB = (40, 90, 255)
@@ -69,6 +69,12 @@ TRAIL_CHUNK = 64
 GROUND_Z_M = 0.0
 SLIPSTREAM_S = 0.05
 """A slipstream arrow is the air's velocity times this (s): the distance it moves in 50 ms."""
+CAMERAS = ("follow", "chase", "side", "fixed")
+"""Live cameras: *follow* keeps its offset from the aircraft (orbit it with the mouse), *chase*
+flies behind and above it along its heading, *side* watches it from its right (world −y),
+*fixed* stays where it is and turns to look at it."""
+CAMERA_DISTANCE = 3.0
+"""Chase and side cameras stand this many model sizes from the root origin."""
 
 NO_TURBULENCE = "none"
 
@@ -197,8 +203,9 @@ class LiveScene:
         self.flying = False
 
     def show(self, frame: Frame, model: SimModel, links: dict[str, list[str]],
-             arrow_m_per_n: float, follow: bool) -> None:
-        """Draw ``frame``: ``links`` maps each body to the scene groups that follow it."""
+             arrow_m_per_n: float, camera: str = "follow") -> None:
+        """Draw ``frame``: ``links`` maps each body to the scene groups that follow it; the
+        tabs' cameras move as ``camera`` (one of :data:`CAMERAS`) says."""
         with self.server.atomic():  # nested in the panel's frame; alone when called directly
             self._set_flying(True)
             for body, groups in links.items():
@@ -217,8 +224,7 @@ class LiveScene:
             self._draw_arrows(frame, arrow_m_per_n)
             self._draw_labels(frame)
             self._draw_trail(frame.X_WB[model.root][:3, 3], frame.t_s)
-            if follow:
-                self._follow(frame.X_WB[model.root][:3, 3])
+            self._aim(camera, frame.X_WB[model.root])
 
     def rest(self, camera_target_W: np.ndarray | None = None) -> None:
         """Back to the edit pose: groups at identity, no arrows, labels or trail; a follow
@@ -312,6 +318,34 @@ class LiveScene:
             self._trail_nodes[chunk].colors = np.broadcast_to(
                 np.array(TRAIL_RGB, np.uint8), segments.shape).copy()
 
+    def _aim(self, camera: str, X_WR: np.ndarray) -> None:
+        """Point every tab's camera at the root origin of pose ``X_WR`` as ``camera`` says."""
+        if camera == "follow":
+            self._follow(X_WR[:3, 3])
+            return
+        p_W = X_WR[:3, 3]
+        d_m = CAMERA_DISTANCE * (self.view.scale_m or 1.0)
+        heading = np.array([X_WR[0, 0], X_WR[1, 0], 0.0])
+        norm = float(np.linalg.norm(heading))
+        heading = heading / norm if norm > 1e-6 else np.array([1.0, 0.0, 0.0])
+        offsets = {"chase": d_m * (0.35 * np.array([0.0, 0.0, 1.0]) - heading),
+                   "side": d_m * np.array([0.0, -1.0, 0.15])}
+        for client in self.server.get_clients().values():
+            with client.atomic():
+                if camera in offsets:
+                    client.camera.up_direction = (0.0, 0.0, 1.0)
+                    client.camera.position = p_W + offsets[camera]
+                client.camera.look_at = p_W
+
+    def frame_points(self, points_W: np.ndarray) -> None:
+        """Zoom every tab to fit ``points_W`` (n, 3): a finished flight's path."""
+        look_at, position = framing(points_W, self.view.scale_m or 1.0)
+        for client in self.server.get_clients().values():
+            with client.atomic():
+                client.camera.up_direction = (0.0, 0.0, 1.0)
+                client.camera.position = position
+                client.camera.look_at = look_at
+
     def _follow(self, target_W: np.ndarray) -> None:
         """Translate each tab's camera so that it looks at ``target_W`` from where it did (a
         position change moves viser's look-at point with it, so orbiting still works)."""
@@ -348,6 +382,9 @@ class LivePanel:
                              ground_z_m=GROUND_Z_M)
         self._wake = self.run.lock
         self._built_setup: FlightSetup | None = None
+        self._frames: list[Frame] = []   # what was drawn of this run, for its replay
+        self._replay_t: float | None = None
+        self._setting_replay = False
         self._build_gui(session.doc.simulation_view())
         session.on_change(self._document_changed)
 
@@ -414,14 +451,18 @@ class LivePanel:
         return self.play()
 
     def play(self) -> concurrent.futures.Future:
-        """Fly (building the world first if there is none)."""
+        """Fly (building the world first if there is none); a replay ends."""
+        with self._wake:
+            self._replay_t = None
         return self.run.play()
 
     def pause(self) -> concurrent.futures.Future:
         return self.run.pause()
 
     def step(self) -> concurrent.futures.Future:
-        """One time step of the simulation (1 ms by default), then pause."""
+        """One time step of the simulation (1 ms by default), then pause; a replay ends."""
+        with self._wake:
+            self._replay_t = None
         return self.run.step()
 
     def reset(self) -> concurrent.futures.Future:
@@ -466,7 +507,14 @@ class LivePanel:
             self._pause_at = gui.add_number("pause at t (s, 0 = never)", 0.0, min=0.0, step=0.1)
             self._factor = gui.add_slider("speed (× real time)", 0.1, 4.0, 0.1, 1.0)
             self._arrow_scale = gui.add_slider("arrow scale (×)", 0.1, 10.0, 0.1, 1.0)
-            self._follow = gui.add_checkbox("follow camera", True)
+            self._camera = gui.add_dropdown(
+                "camera", CAMERAS, initial_value="follow",
+                hint="follow: keeps its offset (orbit with the mouse); chase: behind and above; "
+                     "side: from the right; fixed: stays and turns to the aircraft")
+            self._replay = gui.add_slider(
+                "replay t (s)", 0.0, 0.01, 0.01, 0.0, disabled=True,
+                hint="after a pause or a stop: drag to pose the aircraft and its arrows at any "
+                     "drawn instant of the run (Play goes on from where the run is)")
         with gui.add_folder("Atmosphere", expand_by_default=False):
             gui.add_markdown("Used at the next Reset (as `wingstudio simulate --gust "
                              "--turbulence --seed --ground`).")
@@ -495,6 +543,7 @@ class LivePanel:
         self._step_button.on_click(lambda _: self.step())  # type: ignore[type-var]  # viser discards the callback's result, yet its stub wants None
         self._reset_button.on_click(lambda _: self.reset())  # type: ignore[type-var]  # viser discards the callback's result, yet its stub wants None
         self._arrow_scale.on_update(lambda _: self.run.redraw())
+        self._replay.on_update(lambda _: self._replay_moved())
         self._inputs_folder = gui.add_folder("Inputs")
         self._rebuild_sliders(model)
         with gui.add_folder("Telemetry"):
@@ -638,8 +687,12 @@ class LivePanel:
             return
         self._edited = False
         rest = self.view.X_WL.get(sim.model.root)
-        follow = bool(self._follow.value) and rest is not None
+        follow = self._camera.value != "fixed" and rest is not None
         self.scene.rest(rest[:3, 3] if follow and rest is not None else None)
+        with self._wake:
+            self._frames = [Frame.of(sim)]
+            self._replay_t = None
+        self._set_replay_range(None)
 
     # --- drawing --------------------------------------------------------------------------------
 
@@ -648,11 +701,12 @@ class LivePanel:
         readout every :data:`TEXT_EVERY` frames and with the plots."""
         sim = self.sim
         with self.server.atomic():
-            if sim is not None and sim.time_s > 0.0:
+            frame = self._frame_to_show()
+            if sim is not None and frame is not None:
                 weight_n = GRAVITY_MPS2 * sum(b.mass_kg for b in sim.model.bodies)
                 m_per_n = 0.4 * (self.view.scale_m or 1.0) / max(weight_n, 1e-9)
-                self.scene.show(Frame.of(sim), sim.model, self._groups(sim.model),
-                                m_per_n * float(self._arrow_scale.value), bool(self._follow.value))
+                self.scene.show(frame, sim.model, self._groups(sim.model),
+                                m_per_n * float(self._arrow_scale.value), str(self._camera.value))
                 self.frames_drawn += 1
             if plots or self.frames_drawn % TEXT_EVERY == 0:
                 self._status.content = self._status_text()
@@ -661,9 +715,75 @@ class LivePanel:
             if plots and self.telemetry.rows:
                 self._draw_plots()
             if self._shown_state != self.run.state:
-                self._status.content = self._status_text()
                 self._shown_state = self.run.state
+                self._state_changed(self._shown_state)
+                self._status.content = self._status_text()
         self.server.flush()   # out now, as one websocket frame, rather than in viser's next window
+
+    def _frame_to_show(self) -> Frame | None:
+        """The recorded frame nearest the replay time while replaying a paused or stopped run;
+        else the simulation's frame (recorded for replay) once it has left t = 0; else None."""
+        sim = self.sim
+        if sim is None:
+            return None
+        with self._wake:
+            replay_t = self._replay_t
+            frames = self._frames
+        if replay_t is not None and self.run.state in ("paused", "stopped") and frames:
+            return frames[int(np.argmin([abs(f.t_s - replay_t) for f in frames]))]
+        if sim.time_s <= 0.0:
+            return None
+        frame = Frame.of(sim)
+        if not frames or frames[-1].t_s < frame.t_s:
+            frames.append(frame)
+        return frame
+
+    def _state_changed(self, state: str) -> None:
+        """A pause or a stop opens the replay of what was drawn; a stop (the ground, a
+        divergence) zooms every tab out to the whole flight path."""
+        if state in ("paused", "stopped"):
+            self._set_replay_range(self._frames[-1].t_s if self._frames else None)
+        elif state == "flying":
+            self._set_replay_range(None)
+        if state == "stopped" and self.recorder is not None and len(self.recorder):
+            path_W = np.stack([self.recorder.column(c) for c in ("x", "y", "z")], axis=1)
+            self.scene.frame_points(path_W)
+
+    def _set_replay_range(self, end_s: float | None) -> None:
+        """The replay slider over [0, ``end_s``] at its end, or disabled (``None``)."""
+        self._setting_replay = True
+        try:
+            if end_s is None or end_s <= 0.0:
+                self._replay.disabled = True
+                self._replay.value = 0.0  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+                return
+            self._replay.max = max(end_s, 0.01)
+            self._replay.value = end_s  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+            self._replay.disabled = False
+        finally:
+            self._setting_replay = False
+
+    def _replay_moved(self) -> None:
+        if self._setting_replay:
+            return
+        with self._wake:
+            self._replay_t = float(self._replay.value)
+        self.run.redraw()
+
+    def replay(self, t_s: float) -> concurrent.futures.Future:
+        """Pose the aircraft and its arrows at the drawn instant nearest ``t_s`` of the paused or
+        stopped run (the replay slider); the future resolves once that frame was sent."""
+        self._replay.value = t_s  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+        return self.run.submit(lambda: None)
+
+    @property
+    def replaying_s(self) -> float | None:
+        """The time of the frame the replay shows, or None when it shows the run as it is."""
+        with self._wake:
+            replay_t, frames = self._replay_t, self._frames
+        if replay_t is None or self.run.state not in ("paused", "stopped") or not frames:
+            return None
+        return frames[int(np.argmin([abs(f.t_s - replay_t) for f in frames]))].t_s
 
     def _groups(self, model: SimModel) -> dict[str, list[str]]:
         """The scene groups that follow each body: its links' visuals and collisions (merged
@@ -692,6 +812,10 @@ class LivePanel:
             words[self.run.state]
         if self.sim is not None and self.run.state in ("flying", "paused"):
             text += f" t = {self.sim.time_s:.2f} s"
+        replaying = self.replaying_s
+        if replaying is not None and self._frames:
+            text += (f"\n\n**Replay** t = {replaying:.2f} s of {self._frames[-1].t_s:.2f} s "
+                     "(drag *replay t*; Play goes on from the end)")
         if self._edited:
             text += "\n\n*The model changed since this run was built: press Reset to fly it.*"
         return text

@@ -335,6 +335,22 @@ class SceneView:
         handle.on_click(clicked)  # type: ignore[attr-defined]  # viser: on_click is on a private base of the clickable handles
 
 
+FOV_DEG = 75.0   # viser's default vertical field of view
+VIEW_DIRECTION = np.array([0.9, 1.1, 0.8]) / np.linalg.norm([0.9, 1.1, 0.8])
+"""From the front-left-above (x forward, y left, z up): where a framing camera stands."""
+
+
+def framing(points_W: np.ndarray, min_radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Camera target and position (world) that show every point of ``points_W`` (n, 3) from
+    :data:`VIEW_DIRECTION`, their bounding sphere (at least ``min_radius_m``) filling the view:
+    the zoom-to-fit of the editor and of a finished flight."""
+    lo, hi = points_W.min(axis=0), points_W.max(axis=0)
+    centre = (lo + hi) / 2
+    radius_m = max(float(np.linalg.norm(hi - lo)) / 2, min_radius_m)
+    distance_m = radius_m / np.tan(np.radians(FOV_DEG) / 2) * 1.1
+    return centre, centre + distance_m * VIEW_DIRECTION
+
+
 def _rotation_z_to(axis: np.ndarray) -> np.ndarray:
     """A rotation taking +z to the unit vector ``axis``."""
     z = np.array([0.0, 0.0, 1.0])
