@@ -16,7 +16,15 @@ import numpy as np
 import pytest
 
 from .conftest import ROOT
-from .pages import field, open_studio, row_inputs, server_doc, show_tab, wait_until
+from .pages import (
+    field,
+    open_studio,
+    row_inputs,
+    scene_geometry,
+    server_doc,
+    show_tab,
+    wait_until,
+)
 from .viser_wire import WireLog
 
 pytestmark = pytest.mark.browser
@@ -237,4 +245,118 @@ def test_atmosphere_fields_fly_a_gust_then_turbulence(browser, model_copy, start
     wait_until(lambda: page.get_by_text(WIND).count() > 0, 30, "the wind readout")
     w = wind_readout(page)
     assert (np.abs(w) > 0.0).all(), f"turbulence moves the air in every direction: {w}"
+    page.close()
+
+
+def camera_messages(wire: WireLog, since_s: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The last camera position and look-at point the page was sent (world, m)."""
+    position = [m["position"] for _, m in wire.messages(since_s)
+                if m["type"] == "SetCameraPositionMessage"]
+    look_at = [m["look_at"] for _, m in wire.messages(since_s)
+               if m["type"] == "SetCameraLookAtMessage"]
+    assert position and look_at, "camera messages reached the page"
+    return np.asarray(position[-1], dtype=float), np.asarray(look_at[-1], dtype=float)
+
+
+def group_pose(wire: WireLog, name: str, since_s: float = 0.0) -> np.ndarray:
+    """The last pose (4×4, world) a scene group was moved to."""
+    position = [m["position"] for _, m in wire.messages(since_s)
+                if m["type"] == "SetPositionMessage" and m.get("name") == name]
+    wxyz = [m["wxyz"] for _, m in wire.messages(since_s)
+            if m["type"] == "SetOrientationMessage" and m.get("name") == name]
+    assert position and wxyz, f"{name} was moved"
+    w, x, y, z = wxyz[-1]
+    X = np.eye(4)
+    X[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                 [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                 [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+    X[:3, 3] = position[-1]
+    return X
+
+
+def download_rows(page) -> list[dict[str, str]]:
+    with page.expect_download() as download:
+        page.get_by_role("button", name="Download CSV").click()
+    return list(csv.DictReader(io.StringIO(download.value.path().read_text())))
+
+
+def root_at(rows: list[dict[str, str]], t_s: float) -> np.ndarray:
+    """The recorded root origin at ``t_s`` (linear between the 10 ms rows)."""
+    t = np.array([float(r["t"]) for r in rows])
+    return np.array([np.interp(t_s, t, [float(r[c]) for r in rows]) for c in "xyz"])
+
+
+def pick(page, label: str, option: str) -> None:
+    page.get_by_label(label, exact=True).click()
+    page.get_by_role("option", name=option, exact=True).click()
+    time.sleep(0.3)
+
+
+def test_cameras_replay_and_zoom_to_fit_after_the_flight(browser, model_copy, start_server,
+                                                        shot) -> None:
+    """The side camera watches the glider from its right, the chase camera from behind; the
+    replay slider poses the glider where the record has it then; a landing zooms out to the
+    whole path; the page opened looking at the model."""
+    model = model_copy(GLIDER)
+    server = start_server(model)
+    page, wire = open_live(browser, server.url)
+    X_WL, scale_m = scene_geometry(model)
+    _, look_at = camera_messages(wire)
+    origins = np.array([X[:3, 3] for X in X_WL.values()])
+    assert np.all(look_at >= origins.min(axis=0) - scale_m)   # opened framing the model
+    assert np.all(look_at <= origins.max(axis=0) + scale_m)
+
+    set_field(page, "initial height (m)", "30")
+    set_slider(page, "elevator_joint (deg)", "0")
+    pick(page, "camera", "side")
+    set_field(page, "pause at t (s, 0 = never)", "1")
+    page.get_by_role("button", name="Play").click()
+    page.get_by_text("Paused. t = 1.00 s").wait_for(timeout=120_000)
+    page.wait_for_timeout(500)
+    rows = download_rows(page)
+    position, look_at = camera_messages(wire)
+    np.testing.assert_allclose(look_at, root_at(rows, 1.0), atol=0.01)
+    offset = (position - look_at) / np.linalg.norm(position - look_at)
+    np.testing.assert_allclose(offset, np.array([0.0, -1.0, 0.15]) / np.hypot(1.0, 0.15),
+                               atol=1e-3)
+    shot(page, "05-side-camera")
+
+    pick(page, "camera", "chase")
+    set_field(page, "pause at t (s, 0 = never)", "1.5")
+    page.get_by_role("button", name="Play").click()
+    page.get_by_text("Paused. t = 1.50 s").wait_for(timeout=120_000)
+    page.wait_for_timeout(500)
+    rows = download_rows(page)
+    position, look_at = camera_messages(wire)
+    np.testing.assert_allclose(look_at, root_at(rows, 1.5), atol=0.01)
+    ahead = root_at(rows, 1.5) - root_at(rows, 1.4)
+    assert (position - look_at)[:2] @ ahead[:2] < 0.0 and position[2] > look_at[2], "behind, above"
+    shot(page, "06-chase-camera")
+
+    since = time.monotonic()
+    set_slider(page, "replay t (s)", "0.5")
+    replay = re.compile(r"Replay t = (\d+\.\d+) s of 1\.50 s")
+    page.get_by_text(replay).wait_for(timeout=30_000)
+    t_s = float(replay.search(page.get_by_text(replay).inner_text()).group(1))
+    assert abs(t_s - 0.5) < 0.1
+    page.wait_for_timeout(500)
+    X_group = group_pose(wire, "/visual/fuselage", since)
+    # the status rounds the replayed time to 10 ms: the root moves ~8 m/s, so ~4 cm either way
+    np.testing.assert_allclose((X_group @ X_WL["fuselage"])[:3, 3], root_at(rows, t_s),
+                               atol=0.05)
+    shot(page, "07-replay")
+
+    pick(page, "camera", "follow")
+    set_field(page, "pause at t (s, 0 = never)", "0")
+    set_field(page, "initial height (m)", "1.5")
+    page.get_by_role("button", name="Reset", exact=True).click()
+    page.get_by_text(re.compile("Ready at t = 0")).wait_for(timeout=120_000)
+    page.get_by_role("button", name="Play").click()
+    page.get_by_text(re.compile("touched the ground")).first.wait_for(timeout=180_000)
+    page.wait_for_timeout(500)
+    rows = download_rows(page)
+    path = np.array([[float(r[c]) for c in "xyz"] for r in rows])
+    _, look_at = camera_messages(wire)
+    np.testing.assert_allclose(look_at, (path.min(axis=0) + path.max(axis=0)) / 2, atol=0.01)
+    shot(page, "08-landed-zoomed-to-fit")
     page.close()

@@ -203,9 +203,9 @@ class LiveScene:
         self.flying = False
 
     def show(self, frame: Frame, model: SimModel, links: dict[str, list[str]],
-             arrow_m_per_n: float, camera: str = "follow") -> None:
+             arrow_m_per_n: float, camera: str | None = "follow") -> None:
         """Draw ``frame``: ``links`` maps each body to the scene groups that follow it; the
-        tabs' cameras move as ``camera`` (one of :data:`CAMERAS`) says."""
+        tabs' cameras move as ``camera`` (one of :data:`CAMERAS`) says, or stay (``None``)."""
         with self.server.atomic():  # nested in the panel's frame; alone when called directly
             self._set_flying(True)
             for body, groups in links.items():
@@ -224,7 +224,8 @@ class LiveScene:
             self._draw_arrows(frame, arrow_m_per_n)
             self._draw_labels(frame)
             self._draw_trail(frame.X_WB[model.root][:3, 3], frame.t_s)
-            self._aim(camera, frame.X_WB[model.root])
+            if camera is not None:
+                self._aim(camera, frame.X_WB[model.root])
 
     def rest(self, camera_target_W: np.ndarray | None = None) -> None:
         """Back to the edit pose: groups at identity, no arrows, labels or trail; a follow
@@ -385,6 +386,7 @@ class LivePanel:
         self._frames: list[Frame] = []   # what was drawn of this run, for its replay
         self._replay_t: float | None = None
         self._setting_replay = False
+        self._aimed_t_s = -1.0
         self._build_gui(session.doc.simulation_view())
         session.on_change(self._document_changed)
 
@@ -692,6 +694,7 @@ class LivePanel:
         with self._wake:
             self._frames = [Frame.of(sim)]
             self._replay_t = None
+        self._aimed_t_s = -1.0
         self._set_replay_range(None)
 
     # --- drawing --------------------------------------------------------------------------------
@@ -705,8 +708,12 @@ class LivePanel:
             if sim is not None and frame is not None:
                 weight_n = GRAVITY_MPS2 * sum(b.mass_kg for b in sim.model.bodies)
                 m_per_n = 0.4 * (self.view.scale_m or 1.0) / max(weight_n, 1e-9)
+                # the cameras move with a new instant only: a redraw of the same one (a slider,
+                # a download) leaves them where the user or the zoom-to-fit put them
+                camera = str(self._camera.value) if frame.t_s != self._aimed_t_s else None
+                self._aimed_t_s = frame.t_s
                 self.scene.show(frame, sim.model, self._groups(sim.model),
-                                m_per_n * float(self._arrow_scale.value), str(self._camera.value))
+                                m_per_n * float(self._arrow_scale.value), camera)
                 self.frames_drawn += 1
             if plots or self.frames_drawn % TEXT_EVERY == 0:
                 self._status.content = self._status_text()
