@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import SAMPLE_GLIDER
+from conftest import PLANE_URDF, SAMPLE_GLIDER
 
 from wingstudio.flight import aircraft_simulation, static_stability, trim
 from wingstudio.model import Document
@@ -59,3 +59,37 @@ def test_an_untrimmable_request_is_reported_not_raised(studio_copy) -> None:
     time.sleep(0.2)
     assert result.trim is None and "needs thrust" in result.trim_error
     assert "No trim" in panel._text.content and panel._fly.disabled
+
+
+def _printed_lateral_modes(model) -> list[str]:
+    """The lateral-directional lines `wingstudio modes MODEL` prints."""
+    import contextlib
+    import io
+
+    from wingstudio.cli import main
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert main(["modes", str(model)]) == 0
+    lines = out.getvalue().splitlines()
+    start = next(k for k, line in enumerate(lines) if line.startswith("lateral-directional"))
+    return [line.strip() for line in lines[start + 1:] if line.strip()]
+
+
+def test_lateral_modes_are_those_the_modes_command_prints_and_the_spiral_is_flagged(
+    studio_copy,
+) -> None:
+    """Drake's plane spirals in from trim: the panel shows the Dutch roll, roll subsidence and
+    spiral that `wingstudio modes` prints, and says the spiral is unstable; the glider's
+    lateral modes are all stable or neutral and nothing is flagged."""
+    for model, unstable in ((PLANE_URDF, True), (SAMPLE_GLIDER, False)):
+        studio = studio_copy(model)
+        panel: FlightPanel = studio.flight
+        result = panel.analyse().result(timeout=180)
+        time.sleep(0.2)  # the done-callback draws
+        assert {m.name for m in result.lateral} == {"Dutch roll", "roll subsidence", "spiral"}
+        printed = _printed_lateral_modes(model)
+        assert [m.line().strip() for m in result.lateral] == printed
+        assert all(line in panel._text.content for line in printed)
+        assert "Lateral-directional modes" in panel._text.content
+        assert ("**Unstable:** spiral" in panel._text.content) == unstable

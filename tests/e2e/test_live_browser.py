@@ -31,6 +31,7 @@ pytestmark = pytest.mark.browser
 
 GLIDER = ROOT / "sample_models" / "glider" / "glider.urdf"
 PLANE = ROOT / "sample_models" / "plane" / "plane.urdf"
+DRAKE_PLANE = ROOT / "tests" / "data" / "drake" / "Wingeron" / "Plane.URDF"
 READOUT = re.compile(r"t = (\d+\.\d+) s · height (-?\d+\.\d+) m · airspeed (\d+\.\d+) m/s")
 
 
@@ -359,4 +360,23 @@ def test_cameras_replay_and_zoom_to_fit_after_the_flight(browser, model_copy, st
     _, look_at = camera_messages(wire)
     np.testing.assert_allclose(look_at, (path.min(axis=0) + path.max(axis=0)) / 2, atol=0.01)
     shot(page, "08-landed-zoomed-to-fit")
+    page.close()
+
+
+def test_will_it_fly_shows_the_lateral_modes_and_the_spiral_of_drakes_plane(
+    browser, model_copy, start_server, shot
+) -> None:
+    """Drake's plane spirals in from trim: the Analyse tab's "Will it fly?" panel shows its
+    Dutch roll, roll subsidence and spiral, and says the spiral is unstable."""
+    model = model_copy(DRAKE_PLANE)
+    server = start_server(model)
+    page = open_studio(browser, server.url)
+    show_tab(page, "Analyse")
+    page.get_by_text("Will it fly?", exact=True).click()
+    page.get_by_role("button", name="Analyse (trim and modes)").click()
+    page.get_by_text(re.compile("Lateral-directional modes")).first.wait_for(timeout=240_000)
+    for mode in ("Dutch roll", "roll subsidence", "spiral"):
+        assert page.get_by_text(re.compile(rf"^\s*{mode}\s+λ =")).count() == 1, mode
+    page.get_by_text(re.compile(r"Unstable: spiral \(doubles in \d")).wait_for(timeout=10_000)
+    shot(page, "09-lateral-modes")
     page.close()

@@ -1,5 +1,7 @@
 """The "Will it fly?" panel: centre of mass, neutral point and static margin drawn on the
-aircraft, the trim state and the longitudinal modes, and "Fly from trim".
+aircraft, the trim state, the longitudinal modes and the lateral-directional ones (Dutch roll,
+roll subsidence, spiral: the 3-D linearisation about the trim, as ``wingstudio modes`` prints
+them), and "Fly from trim".
 
 The analysis (``wingstudio.flight``) runs in a worker thread on a snapshot of the document, so
 the page stays responsive; the panel only draws what it returns.
@@ -28,6 +30,7 @@ from wingstudio.flight import (
     TrimError,
     TrimPoint,
     aircraft_simulation,
+    lateral_modes,
     linearise,
     mass_properties,
     modes,
@@ -43,13 +46,18 @@ from .session import Change, EditSession
 CG_RGB = (20, 20, 20)
 NP_RGB = (30, 120, 255)
 NP_DESIGN_RGB = (140, 190, 255)
+NEUTRAL_RATE_PER_S = 1e-3
+"""A mode growing slower than this (doubling in over 11 minutes) is called neutral, not unstable:
+a glider with no fin has a heading mode at λ ≈ 0 that no pilot would notice."""
 LABEL_GAP = 0.08   # markers closer than this (× the model's size) share a label
 
 
 @dataclass
 class Analysis:
     """What the panel shows: static stability (as simulated and with the downwash estimate),
-    the trim point and the modes about it (``trim`` None with ``trim_error`` when there is none)."""
+    the trim point and the modes about it (``trim`` None with ``trim_error`` when there is none);
+    ``lateral`` the lateral-directional modes of the 3-D linearisation (``lateral_error`` says
+    why there are none)."""
 
     stability: StaticStability
     design: StaticStability
@@ -60,6 +68,9 @@ class Analysis:
     step_check: float
     root: str
     cg_z_m: float
+    lateral: list[Mode]
+    lateral_step_check: float
+    lateral_error: str
 
 
 def analyse(session: EditSession, gamma_deg: float | None, speed_mps: float | None) -> Analysis:
@@ -84,8 +95,16 @@ def analyse(session: EditSession, gamma_deg: float | None, speed_mps: float | No
             math.nan,
             model.root,
             float(props.p_RoCm_R[2]),
+            [],
+            math.nan,
+            "",
         )
     lin = linearise(sim, point)
+    try:
+        lin3, lateral = lateral_modes(model, point)
+        lateral_step, lateral_error = lin3.step_check, ""
+    except (SimulationError, ValueError, np.linalg.LinAlgError) as exc:   # the rest still holds
+        lateral, lateral_step, lateral_error = [], math.nan, str(exc)
     return Analysis(
         stability,
         design,
@@ -96,6 +115,9 @@ def analyse(session: EditSession, gamma_deg: float | None, speed_mps: float | No
         lin.step_check,
         model.root,
         float(props.p_RoCm_R[2]),
+        lateral,
+        lateral_step,
+        lateral_error,
     )
 
 
@@ -119,7 +141,8 @@ class FlightPanel:
             self._fly = gui.add_button("Fly from trim", disabled=True)
             self._text = gui.add_markdown(
                 "Mass, centre of mass (black), neutral point (blue) and static margin; the trim "
-                "state and the short-period and phugoid modes. Press **Analyse**."
+                "state, the short-period and phugoid modes and the lateral ones (Dutch roll, "
+                "roll, spiral). Press **Analyse**."
             )
         self._analyse.on_click(lambda _: self.analyse())  # type: ignore[type-var]  # viser discards the callback's result, yet its stub wants None
         self._fly.on_click(lambda _: self.fly_from_trim())  # type: ignore[type-var]  # viser discards the callback's result, yet its stub wants None
@@ -244,4 +267,17 @@ def report(result: Analysis) -> str:
     lines.append("\n".join(f"    {line}" for line in t.lines()))
     lines.append(f"**Modes** (step check {result.step_check:.0e})")
     lines.append("\n".join(f"    {m.line()}" for m in result.modes if m.name != "servo"))
+    if result.lateral_error:
+        lines.append(f"**Lateral-directional modes:** none ({result.lateral_error})")
+    elif result.lateral:
+        lines.append("**Lateral-directional modes** (3-D linearisation, step check "
+                     f"{result.lateral_step_check:.0e})")
+        lines.append("\n".join(f"    {m.line()}" for m in result.lateral))
+        unstable = [m for m in result.lateral if m.eigenvalue.real > NEUTRAL_RATE_PER_S]
+        if unstable:
+            lines.append("**Unstable:** " + "; ".join(
+                f"{m.name} (doubles in {m.time_to_half_or_double_s:.3g} s)" for m in unstable)
+                + ": with the controls held, the aircraft leaves its trim "
+                + ("in a tightening spiral" if any(m.name == "spiral" for m in unstable)
+                   else "sideways"))
     return "\n\n".join(lines)
