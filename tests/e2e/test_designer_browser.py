@@ -133,3 +133,61 @@ def test_opening_an_uploaded_folder_replaces_the_document_and_its_history(
     shot(page, "04-opened-drake-plane")
     assert Document.load(model).force_element(WING).chord_m == 0.18, "the old model is untouched"
     page.close()
+
+
+def test_keyboard_shortcuts_delete_undo_redo_frame_and_deselect(browser, model_copy,
+                                                                start_server, shot) -> None:
+    """Delete, Ctrl+Z, Ctrl+Shift+Z, F and Esc pressed on the page (viser's command hotkeys)
+    do what the buttons do; a key typed in a field stays in the field."""
+    from .pages import scene_geometry
+    from .viser_wire import WireLog
+
+    model = model_copy(SAMPLE_PLANE)
+    server = start_server(model)
+    wire = WireLog.listen(browser)
+    page = open_studio(browser, server.url)
+    wing = Document.load(model).force_element(WING)
+    _select(page, f"force element {WING}")
+    field(page, "chord (m)").wait_for()
+    chord = field(page, "chord (m)")
+    chord.click()
+    chord.press("End")
+    chord.press("Delete")   # in a field the key edits the text (nothing after the end)
+    page.evaluate("document.activeElement && document.activeElement.blur()")
+    time.sleep(1.0)
+
+    def elements() -> set[str]:
+        return {e.name for e in server_doc(model).force_elements}
+
+    X_WL, _ = scene_geometry(model)
+    p_W = (X_WL[wing.parent] @ wing.origin.matrix())[:3, 3]
+    since = time.monotonic()
+    page.keyboard.press("f")
+
+    def framed() -> bool:
+        page.wait_for_timeout(100)   # Playwright hands the websocket frames over in its calls
+        return any(np.allclose(m["look_at"], p_W, atol=1e-6) for _, m in wire.messages(since)
+                   if m["type"] == "SetCameraLookAtMessage")
+
+    wait_until(framed, 30, "F to frame the wing")
+    shot(page, "01-f-framed-the-wing")
+
+    page.keyboard.press("Delete")
+    wait_until(lambda: WING not in elements(), 30, "Delete to remove the wing")
+    page.keyboard.press("Control+z")
+    wait_until(lambda: WING in elements(), 30, "Ctrl+Z to bring it back")
+    page.keyboard.press("Control+Shift+z")
+    wait_until(lambda: WING not in elements(), 30, "Ctrl+Shift+Z to remove it again")
+    page.keyboard.press("Control+z")
+    wait_until(lambda: WING in elements(), 30, "Ctrl+Z once more")
+    assert server_doc(model).force_element(WING).chord_m == wing.chord_m
+
+    _select(page, f"force element {WING}")
+    field(page, "chord (m)").wait_for()
+    page.evaluate("document.activeElement && document.activeElement.blur()")
+    page.keyboard.press("Escape")
+    wait_until(lambda: page.get_by_label("element").input_value() == "(nothing)", 30,
+               "Esc to deselect")
+    assert field(page, "chord (m)").count() == 0, "the inspector shows no element"
+    shot(page, "02-esc-deselected")
+    page.close()

@@ -25,6 +25,7 @@ from typing import Literal
 
 import numpy as np
 import viser
+from viser._messages import HotkeyKey, KeyModifier
 
 from wingstudio._resources import data_dir, sample_model
 from wingstudio.model import Document, ModelError, transplant
@@ -197,6 +198,7 @@ class Studio:
         for label, actions in groups.items():
             group = gui.add_button_group(label, tuple(name for name, _ in actions))
             self._watch_group(group, dict(actions))
+        self._add_shortcuts(gui)
         self._place = gui.add_button("Place on mesh", hint="then click the model's surface")
         self._place.on_click(self._toggle_place)
         snap = gui.add_number("gizmo snap (m, 0 = off)", 0.0, min=0.0, step=0.001)
@@ -280,9 +282,34 @@ class Studio:
         value = self._tree.value
         self.select(None if value == NONE else Selection.parse(value), event.client)
 
+    def _add_shortcuts(self, gui: viser.GuiApi) -> None:
+        """The editor's keyboard shortcuts, as viser commands with hotkeys (also in the command
+        palette, Ctrl+K): the page catches the keys (not while typing in a field) and the server
+        runs the same actions as the buttons."""
+        shortcuts: tuple[tuple[str, str, HotkeyKey, KeyModifier | None, Callable[
+                [viser.ClientHandle | None], object]], ...] = (
+            ("Undo", "undo the last edit", "Z", "cmd/ctrl", lambda c: self.session.undo()),
+            ("Redo", "redo the edit undone last", "Z", "cmd/ctrl+shift",
+             lambda c: self.session.redo()),
+            ("Delete the selection", "its element goes (undo brings it back)", "delete", None,
+             self._delete_selected),
+            ("Frame the selection", "zoom the camera to it", "F", None, self.frame_selection),
+            ("Deselect", "clear the selection", "escape", None, self.deselect))
+        for label, description, key, modifier, action in shortcuts:
+            command = gui.add_command(label, description=description, hotkey=key,
+                                      modifier=modifier)
+            self._on_shortcut(command, action)
+
+    def _on_shortcut(self, command: viser.CommandHandle,
+                     action: Callable[[viser.ClientHandle | None], object]) -> None:
+        def triggered(event: viser.CommandEvent) -> None:
+            self._command(event, lambda: action(event.client))
+
+        command.on_trigger(triggered)
+
     # --- commands -------------------------------------------------------------------------------
 
-    def _command(self, event: viser.GuiEvent, action) -> None:
+    def _command(self, event: viser.GuiEvent | viser.CommandEvent, action) -> None:
         try:
             action()
         except ModelError as err:
