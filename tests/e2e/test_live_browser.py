@@ -375,9 +375,10 @@ def test_will_it_fly_shows_the_lateral_modes_and_the_spiral_of_drakes_plane(
     page.get_by_text("Will it fly?", exact=True).click()
     page.get_by_role("button", name="Analyse (trim and modes)").click()
     page.get_by_text(re.compile("Lateral-directional modes")).first.wait_for(timeout=240_000)
-    block = page.locator("code", has_text="roll subsidence").first.inner_text()
     for mode in ("Dutch roll", "roll subsidence", "spiral"):
-        assert re.search(rf"^\s*{mode}\s+λ = ", block, re.MULTILINE), (mode, block)
+        line = page.get_by_text(re.compile(rf"{mode}\s+λ = [-+]\d")).first
+        line.wait_for(timeout=10_000)
+        assert re.search(rf"{mode}\s+λ = [-+][\d.e+-]+ [-+][\d.e+-]+j\s+ωn", line.inner_text())
     page.get_by_text(re.compile(r"Unstable: spiral \(doubles in \d")).wait_for(timeout=10_000)
     shot(page, "09-lateral-modes")
     page.close()

@@ -35,8 +35,9 @@ from typing import Literal, TypedDict, cast
 
 import numpy as np
 import viser
-import viser.transforms as tf
+from scipy.spatial.transform import Rotation
 from viser import uplot
+from viser._messages import SetOrientationMessage, SetPositionMessage
 
 from wingstudio.aero import AeroInputError
 from wingstudio.dynamics import (
@@ -208,19 +209,21 @@ class LiveScene:
         tabs' cameras move as ``camera`` (one of :data:`CAMERAS`) says, or stay (``None``)."""
         with self.server.atomic():  # nested in the panel's frame; alone when called directly
             self._set_flying(True)
-            for body, groups in links.items():
-                X_WB = frame.X_WB.get(body)
-                rest = self.view.X_WL.get(body)
-                if X_WB is None or rest is None:
-                    continue
-                delta = X_WB @ np.linalg.inv(rest)
-                wxyz = tf.SO3.from_matrix(delta[:3, :3]).wxyz
-                for group in groups:
-                    handle = self.server.scene.get_handle_by_name(group)
-                    if handle is not None:
-                        handle.wxyz = wxyz
-                        handle.position = delta[:3, 3]
-                        self._moved.add(group)
+            bodies = [b for b in links if b in frame.X_WB and b in self.view.X_WL]
+            if bodies:
+                # every body at once: its groups move by X_WB · X_WL⁻¹ (edit pose → flown pose)
+                delta = (np.stack([frame.X_WB[b] for b in bodies])
+                         @ np.linalg.inv(np.stack([self.view.X_WL[b] for b in bodies])))
+                xyzw = Rotation.from_matrix(delta[:, :3, :3]).as_quat()
+                for k, body in enumerate(bodies):
+                    wxyz = (float(xyzw[k, 3]), float(xyzw[k, 0]), float(xyzw[k, 1]),
+                            float(xyzw[k, 2]))
+                    position = tuple(delta[k, :3, 3].tolist())
+                    for group in links[body]:
+                        handle = self.server.scene.get_handle_by_name(group)
+                        if handle is not None:
+                            _send_pose(handle, wxyz, position)
+                            self._moved.add(group)
             self._draw_arrows(frame, arrow_m_per_n)
             self._draw_labels(frame)
             self._draw_trail(frame.X_WB[model.root][:3, 3], frame.t_s)
@@ -293,7 +296,7 @@ class LiveScene:
             else:
                 if label.text != text:
                     label.text = text
-                label.position = position
+                _send_pose(label, None, tuple(position.tolist()))
 
     def _draw_trail(self, p_WR: np.ndarray, t_s: float) -> None:
         """A point every :data:`TRAIL_EVERY_S` of simulated time, in chunks of
@@ -876,6 +879,22 @@ class LivePanel:
         self._plots["pitch"].data = (t, table[:, 3])
         if "alpha" in self._plots:
             self._plots["alpha"].data = (t, *(table[:, k] for k in range(4, table.shape[1])))
+
+
+def _send_pose(handle: viser.SceneNodeHandle, wxyz: tuple[float, float, float, float] | None,
+               position: tuple[float, ...]) -> None:
+    """Move a scene node as its ``wxyz`` and ``position`` setters do, without their change
+    check (an ``np.allclose`` each, 8 % of the live thread: a flying aircraft moves every node
+    every frame, so the check never saves a message). Writes the handle's state where viser
+    1.1.1's setters do (so reading it back is right) and queues the same messages; ``wxyz``
+    None leaves the orientation."""
+    impl = handle._impl
+    if wxyz is not None:
+        impl.wxyz[:] = wxyz
+        impl.api._queue_scene_message(SetOrientationMessage(impl.name, wxyz))
+    impl.position[:] = position
+    impl.api._queue_scene_message(SetPositionMessage(impl.name, (position[0], position[1],
+                                                                 position[2])))
 
 
 def _palette(n: int) -> list[str]:
