@@ -391,3 +391,43 @@ def test_a_selected_link_shows_its_collisions_in_the_selection_colour(studio_cop
     studio.select(Selection.link("elevator"))
     assert tuple(studio.view.node("/collision/elevator/0").color) == SELECTED_RGB
     assert tuple(studio.view.node("/collision/fuselage/0").color) != SELECTED_RGB
+
+
+def test_link_inspector_edits_mass_centre_of_mass_and_joint_origin_with_undo(
+    studio_copy,
+) -> None:
+    """A link's mass and centre of mass and its joint's origin are fields of the inspector: each
+    entry is one undoable edit of the document, a bad mass is refused with its reason, and a
+    moved joint moves the child link in the scene (by forward kinematics through the joint)."""
+    studio: Studio = studio_copy(SAMPLE_GLIDER)
+    doc = studio.session.doc
+    original = doc.link("elevator").inertial
+    joint = doc.joint("elevator_joint")
+    studio.select(Selection.link("elevator"))
+    inspector = studio.inspector
+    assert inspector.field_value("mass (kg)") == format_number(original.mass_kg)
+
+    inspector.enter("mass (kg)", "0.0125")
+    assert studio.session.doc.link("elevator").inertial.mass_kg == 0.0125
+    assert studio.session.doc.link("elevator").inertial.inertia == original.inertia
+    inspector.enter("mass (kg)", "-1")
+    assert "mass" in inspector.field_error("mass (kg)")
+    assert studio.session.doc.link("elevator").inertial.mass_kg == 0.0125
+    assert inspector.field_value("mass (kg)") == "0.0125"
+
+    inspector.enter("centre of mass origin xyz (m)", "0.01 0 0.002")
+    assert studio.session.doc.link("elevator").inertial.origin.xyz == (0.01, 0.0, 0.002)
+
+    X_WP = studio.view.X_WL[joint.parent]
+    inspector.enter("joint origin xyz (m)", "-0.5 0 0.03")
+    moved = studio.session.doc.joint("elevator_joint").origin
+    assert moved.xyz == (-0.5, 0.0, 0.03) and moved.rpy == joint.origin.rpy
+    np.testing.assert_allclose(studio.view.X_WL["elevator"], X_WP @ moved.matrix(), atol=1e-12)
+
+    for _ in range(3):
+        studio.session.undo()
+    back = studio.session.doc
+    assert back.link("elevator").inertial == original
+    assert back.joint("elevator_joint").origin == joint.origin
+    assert inspector.field_value("joint origin xyz (m)") == " ".join(
+        format_number(v) for v in joint.origin.xyz)

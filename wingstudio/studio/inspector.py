@@ -130,7 +130,10 @@ class Inspector:
         with self._folder:
             if isinstance(target, Link):
                 self._title.content = f"**link {target.name}**"
-                self._handles.append(self.gui.add_markdown(_link_text(target)))
+                summary = self.gui.add_markdown(_link_text(target))
+                self._handles.append(summary)
+                self._texts.append((summary, _link_text))
+                self._link_fields(target)
             elif isinstance(target, Collision):
                 self._title.content = f"**collision {target.index} of link {target.link}**"
                 self._collision_fields(target)
@@ -145,15 +148,36 @@ class Inspector:
     # --- builders -----------------------------------------------------------------------------
 
     def _origin_fields(self, origin_of: Callable[[Any], Origin], commit: Callable[[Origin], None],
-                       rpy_note: str = "") -> None:
+                       rpy_note: str = "", prefix: str = "") -> None:
         def set_xyz(value: tuple[float, float, float], target: Any) -> None:
             commit(Origin(value, origin_of(target).rpy))
 
         def set_rpy(value: tuple[float, float, float], target: Any) -> None:
             commit(Origin(origin_of(target).xyz, value))
 
-        self._vector("origin xyz (m)", lambda t: origin_of(t).xyz, set_xyz)
-        self._vector(f"origin rpy (rad){rpy_note}", lambda t: origin_of(t).rpy, set_rpy)
+        self._vector(f"{prefix}origin xyz (m)", lambda t: origin_of(t).xyz, set_xyz)
+        self._vector(f"{prefix}origin rpy (rad){rpy_note}", lambda t: origin_of(t).rpy, set_rpy)
+
+    def _link_fields(self, link: Link) -> None:
+        """A link's mass and centre of mass (its ``<inertial>``, the tensor kept about the centre
+        of mass) and the origin of the joint that carries it, each one undoable edit."""
+        name = link.name
+        if link.inertial is not None:
+            self._scalar("mass (kg)", lambda t: t.inertial.mass_kg, lambda v, t: self._apply(
+                f"edit link {name} mass", lambda doc: doc.update_inertial(name, mass_kg=v)))
+            self._origin_fields(lambda t: t.inertial.origin, lambda o: self._apply(
+                f"edit link {name} centre of mass",
+                lambda doc: doc.update_inertial(name, origin=o)), prefix="centre of mass ")
+        joint = next((j for j in self.session.doc.joints if j.child == name), None)
+        if joint is not None:
+            title = self.gui.add_markdown(f"**joint {joint.name}** ({joint.type}, from link "
+                                          f"{joint.parent})")
+            self._handles.append(title)
+            joint_name = joint.name
+            self._origin_fields(lambda t: self.session.doc.joint(joint_name).origin,
+                                lambda o: self._apply(f"move joint {joint_name}",
+                                                      lambda doc: doc.update_joint(joint_name, o)),
+                                prefix="joint ")
 
     def _collision_fields(self, c: Collision) -> None:
         link, index = c.link, c.index
