@@ -21,7 +21,7 @@ ARTIFACTS = ROOT / "test-artifacts" / "studio"
 IMAGES = ROOT / "docs" / "images" / "studio"
 PAGE = ROOT / "docs" / "studio.md"
 BEGIN, END = "<!-- gallery: begin (scripts/screenshots.py) -->", "<!-- gallery: end -->"
-TESTS = ("tests/e2e/test_designer_browser.py",)
+TESTS = ("tests/e2e/test_designer_browser.py", "tests/e2e/test_live_browser.py")
 
 # (test name, screenshot, caption)
 GALLERY = (
@@ -37,6 +37,18 @@ GALLERY = (
      "01-refused-under-the-field", "A refused entry: the reason under the field, the value kept"),
     ("test_opening_an_uploaded_folder_replaces_the_document_and_its_history",
      "04-opened-drake-plane", "Drake's Plane.URDF opened from an uploaded .zip of its folder"),
+    ("test_keyboard_shortcuts_delete_undo_redo_frame_and_deselect", "01-f-framed-the-wing",
+     "F pressed on the page: the camera frames the selected wing"),
+    ("test_atmosphere_fields_fly_a_gust_then_turbulence", "04-gust",
+     "Fly tab, Atmosphere: an upward 1−cos gust, the moving air drawn in cyan"),
+    ("test_cameras_replay_and_zoom_to_fit_after_the_flight", "06-chase-camera",
+     "The chase camera behind and above the glider"),
+    ("test_cameras_replay_and_zoom_to_fit_after_the_flight", "07-replay",
+     "Replay: the glider and its arrows at an earlier instant of the paused run"),
+    ("test_cameras_replay_and_zoom_to_fit_after_the_flight", "08-landed-zoomed-to-fit",
+     "After a landing every tab zooms out to the whole flight path"),
+    ("test_will_it_fly_shows_the_lateral_modes_and_the_spiral_of_drakes_plane",
+     "09-lateral-modes", "“Will it fly?” on Drake's plane: the lateral modes, the spiral unstable"),
 )
 
 
