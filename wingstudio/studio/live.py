@@ -176,13 +176,13 @@ def input_sliders(model: SimModel) -> list[Slider]:
 
 class LiveScene:
     """The simulation's scene nodes: link groups moved to the body poses, arrows, labels, trail,
-    ground; and the follow camera.
+    ground; and the live cameras (:data:`CAMERAS`).
 
     Example::
 
         scene = LiveScene(server, view)
         scene.show(Frame.of(sim), sim.model, {"fuselage": ["/visual/fuselage"]},
-                   arrow_m_per_n=0.05, follow=True)
+                   arrow_m_per_n=0.05, camera="chase")
         scene.rest()                            # back to the edit pose
     """
 

@@ -160,7 +160,7 @@ class PlanPanel:
             if k % steps_per_frame == 0 or k == steps - 1:
                 tick = time.perf_counter()
                 with self.server.atomic():
-                    self.live.scene.show(Frame.of(sim), sim.model, groups, m_per_n, False)
+                    self.live.scene.show(Frame.of(sim), sim.model, groups, m_per_n, None)
                 self.server.flush()
                 time.sleep(max(0.0, 1.0 / FRAME_RATE_HZ - (time.perf_counter() - tick)))
         result = measure(dyn, plan, sim)
