@@ -379,6 +379,8 @@ def test_will_it_fly_shows_the_lateral_modes_and_the_spiral_of_drakes_plane(
         line = page.get_by_text(re.compile(rf"{mode}\s+λ = [-+]\d")).first
         line.wait_for(timeout=10_000)
         assert re.search(rf"{mode}\s+λ = [-+][\d.e+-]+ [-+][\d.e+-]+j\s+ωn", line.inner_text())
-    page.get_by_text(re.compile(r"Unstable: spiral \(doubles in \d")).wait_for(timeout=10_000)
+    unstable = page.get_by_text(re.compile(r"Unstable: spiral \(doubles in \d"))
+    unstable.wait_for(timeout=10_000)
+    unstable.scroll_into_view_if_needed()
     shot(page, "09-lateral-modes")
     page.close()
