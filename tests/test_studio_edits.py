@@ -20,7 +20,7 @@ from conftest import PLANE_URDF, SAMPLE_GLIDER, SAMPLE_PLANE
 from hypothesis import given
 from hypothesis import strategies as st
 
-from wingstudio.model import Document, Origin
+from wingstudio.model import Document, ModelError, Origin
 from wingstudio.model.params import format_number
 from wingstudio.model.views import Geometry
 from wingstudio.studio.app import Studio
@@ -431,3 +431,28 @@ def test_link_inspector_edits_mass_centre_of_mass_and_joint_origin_with_undo(
     assert back.joint("elevator_joint").origin == joint.origin
     assert inspector.field_value("joint origin xyz (m)") == " ".join(
         format_number(v) for v in joint.origin.xyz)
+
+
+def test_mass_and_inertia_from_the_meshes_reproduce_the_sample_generator(studio_copy) -> None:
+    """The sample generator gave the glider's wing link the mass properties of its STL as foam
+    (sample_models/generate.py, 35 kg/m³); the inspector's *Mass and inertia from the meshes*
+    at that density writes the same mass, centre of mass and inertia (to the file's 6 digits),
+    as one undoable edit; an impossible tensor is refused by the model layer."""
+    studio: Studio = studio_copy(SAMPLE_GLIDER)
+    written = studio.session.doc.link("wing").inertial
+    studio.select(Selection.link("wing"))
+    studio.inspector.inertia_from_meshes(35.0)
+    got = studio.session.doc.link("wing").inertial
+    assert got.mass_kg == pytest.approx(written.mass_kg, rel=1e-5)
+    np.testing.assert_allclose(
+        np.array(got.origin.matrix())[:3, 3],
+        np.array(written.origin.matrix())[:3, 3], atol=1e-6)
+    np.testing.assert_allclose(got.matrix(), np.asarray(written.origin.matrix())[:3, :3]
+                               @ written.matrix() @ np.asarray(written.origin.matrix())[:3, :3].T,
+                               rtol=1e-4, atol=1e-10)
+    assert "from its meshes" in studio.session.undo_label()
+    studio.session.undo()
+    assert studio.session.doc.link("wing").inertial == written
+
+    with pytest.raises(ModelError, match="not a rigid body"):
+        studio.session.doc.update_inertial("wing", inertia=(1.0, 0, 0, 1.0, 0, 3.0))

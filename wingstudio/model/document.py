@@ -16,9 +16,11 @@ import re
 import shutil
 import stat
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar, cast
 
+import numpy as np
 from lxml import etree
 
 from . import params as P
@@ -506,10 +508,14 @@ class Document:
 
     # --- edits: links and joints --------------------------------------------------------------
 
-    def update_inertial(self, link: str, mass_kg: float | None = None, origin: Origin | None = None) -> Link:
-        """Change a link's ``<inertial>``: its mass (kg, positive and finite) and/or the pose of its
-        centre of mass in the link frame. The inertia tensor is kept (about the centre of mass, so
-        moving it keeps the tensor); a link without ``<inertial>`` is refused."""
+    def update_inertial(self, link: str, mass_kg: float | None = None, origin: Origin | None = None,
+                        inertia: Sequence[float] | None = None) -> Link:
+        """Change a link's ``<inertial>``: its mass (kg, positive and finite), the pose of its
+        centre of mass in the link frame, and/or its inertia ``(ixx, ixy, ixz, iyy, iyz, izz)``
+        (kg·m², about the centre of mass in the ``origin`` axes: finite, positive definite, its
+        principal moments obeying the triangle inequality). The inertia not given is kept (about
+        the centre of mass, so moving it keeps the tensor); a link without ``<inertial>`` is
+        refused."""
         node = self._link_node(link)
         where = f"{self.file}: link {link!r} <inertial>"
         inertial = reader.child(node, "inertial")
@@ -524,10 +530,16 @@ class Document:
                 raise ModelError(f"{where}: mass_kg must be positive and finite, got {mass_kg!r}")
         if origin is not None:
             self._validate_special("origin", origin, where, "inertial", "")
+        if inertia is not None:
+            _check_inertia(inertia, where)
         if mass_kg is not None:
             self._ensure_child(inertial, "mass").set("value", P.format_number(m))
         if origin is not None:
             self._write_origin(inertial, origin)
+        if inertia is not None:
+            node_i = self._ensure_child(inertial, "inertia")
+            for key, value in zip(("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), inertia, strict=True):
+                node_i.set(key, P.format_number(float(value)))
         self._changed()
         return self.link(link)
 
@@ -752,3 +764,18 @@ def _remove_indented(node: etree._Element) -> None:
 
 
 __all__ = ["Document", "ModelError", "PathRefused"]
+
+
+def _check_inertia(inertia: Sequence[float], where: str) -> None:
+    """Refuse an inertia tensor no rigid body has: 6 finite numbers, positive definite, each
+    principal moment at most the sum of the other two."""
+    values = [float(v) for v in inertia]
+    if len(values) != 6 or not all(math.isfinite(v) for v in values):
+        raise ModelError(f"{where}: inertia must be 6 finite numbers ixx ixy ixz iyy iyz izz, "
+                         f"got {tuple(inertia)!r}")
+    ixx, ixy, ixz, iyy, iyz, izz = values
+    principal = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+    tolerance = 1e-9 * float(np.abs(principal).max(initial=0.0))
+    if principal.min() <= 0 or 2 * principal.max() > principal.sum() + tolerance:
+        raise ModelError(f"{where}: inertia {tuple(values)!r} is not a rigid body's (principal "
+                         f"moments {tuple(round(float(p), 12) for p in principal)})")

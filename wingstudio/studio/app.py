@@ -123,7 +123,8 @@ class Studio:
             self._model_md = gui.add_markdown(self._model_text())
             self._legend_md = gui.add_markdown(collision_legend(session.doc))
             self._build_edit_panel(gui)
-            self.inspector = Inspector(gui, session, self.notify, self.select)
+            self.inspector = Inspector(gui, session, self.notify, self.select,
+                                       meshes=self.view.meshes)
         with self.tab_aero:
             self.coefficients = CoefficientPanel(gui)
             gui.add_markdown(LEGEND)

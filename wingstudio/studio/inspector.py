@@ -31,8 +31,12 @@ from wingstudio.model.paths import resolve_reference
 from wingstudio.model.views import Collision, Geometry, Link, Origin, Wing
 
 from .debounce import Debouncer
+from .meshes import MeshLibrary, mesh_mass_properties
 from .selection import Selection
 from .session import EditSession
+
+DEFAULT_DENSITY_KG_M3 = 35.0
+"""The density field's first value: EPP / Depron foam, the sample models' wings and tail."""
 
 _UNITS = {"_m": "m", "_deg": "deg", "_mps": "m/s", "_rad": "rad", "_m2": "m²"}
 _SKIPPED = {"name", "kind", "parent", "origin", "axis", "profile"}
@@ -64,8 +68,10 @@ class Inspector:
     container."""
 
     def __init__(self, gui: viser.GuiApi, session: EditSession, notify: Notify,
-                 select: Callable[[Selection], None], debounce_s: float = 0.7) -> None:
+                 select: Callable[[Selection], None], debounce_s: float = 0.7,
+                 meshes: MeshLibrary | None = None) -> None:
         self.gui = gui
+        self.meshes = meshes
         self.session = session
         self.notify = notify
         self.select = select
@@ -168,6 +174,18 @@ class Inspector:
             self._origin_fields(lambda t: t.inertial.origin, lambda o: self._apply(
                 f"edit link {name} centre of mass",
                 lambda doc: doc.update_inertial(name, origin=o)), prefix="centre of mass ")
+        if (link.inertial is not None and self.meshes is not None
+                and any(v.geometry.kind == "mesh" for v in link.visuals)):
+            self._density = self.gui.add_text(
+                "density (kg/m³)", P.format_number(DEFAULT_DENSITY_KG_M3),
+                hint="of the link's visual meshes as uniform solids (foam 35, balsa 160, "
+                     "PLA 1240)")
+            button = self.gui.add_button(
+                "Mass and inertia from the meshes",
+                hint="mass, centre of mass and inertia of the visual meshes at this density, as "
+                     "one undoable edit")
+            button.on_click(lambda event: self._from_meshes_clicked(event.client))
+            self._handles += [self._density, button]
         joint = next((j for j in self.session.doc.joints if j.child == name), None)
         if joint is not None:
             title = self.gui.add_markdown(f"**joint {joint.name}** ({joint.type}, from link "
@@ -329,6 +347,30 @@ class Inspector:
             new_name = getattr(result, "name", before.name)
             if new_name != before.name:
                 self.select(Selection.force_element(new_name))
+
+    def inertia_from_meshes(self, density_kg_m3: float) -> None:
+        """Give the selected link the mass, centre of mass and inertia of its visual meshes as
+        uniform solids of ``density_kg_m3`` (one undoable edit; the centre of mass frame takes the
+        link's axes). Raises ``ModelError`` with the reason (no mesh, an open mesh...)."""
+        target = self.selection.resolve(self.session.doc) if self.selection else None
+        if not isinstance(target, Link) or self.meshes is None:
+            raise ModelError("select a link with visual meshes first")
+        with self.session.lock:
+            mass_kg, p_LoCm_L, I_Cm = mesh_mass_properties(self.session.doc, target.name,
+                                                           density_kg_m3, self.meshes)
+        inertia = (I_Cm[0, 0], I_Cm[0, 1], I_Cm[0, 2], I_Cm[1, 1], I_Cm[1, 2], I_Cm[2, 2])
+        com = Origin((float(p_LoCm_L[0]), float(p_LoCm_L[1]), float(p_LoCm_L[2])),
+                     (0.0, 0.0, 0.0))
+        self._apply(f"mass and inertia of link {target.name} from its meshes "
+                    f"({P.format_number(density_kg_m3)} kg/m³)",
+                    lambda doc: doc.update_inertial(target.name, mass_kg=mass_kg, origin=com,
+                                                    inertia=[float(v) for v in inertia]))
+
+    def _from_meshes_clicked(self, client: viser.ClientHandle | None) -> None:
+        try:
+            self.inertia_from_meshes(self._parse_number(self._density.value))
+        except (ModelError, ValueError) as err:
+            self.notify("Refused", str(err), client)
 
     def check_profile(self, profile: str) -> str:
         """``profile`` if a wing can use it; a file must exist in the model folder (a ``.dat``

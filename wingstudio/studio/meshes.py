@@ -10,6 +10,7 @@ Example::
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +19,8 @@ from typing import cast
 import numpy as np
 import trimesh
 
-from wingstudio.model import Document
+from wingstudio.model import Document, ModelError
+from wingstudio.model.kinematics import parallel_axis
 from wingstudio.model.views import Origin, Problem, Visual
 
 
@@ -113,3 +115,35 @@ def _mesh_precision(values: Sequence[float] | np.ndarray) -> tuple[float, float,
                for v in values)
     return (x, y, z)
 
+
+
+def mesh_mass_properties(doc: Document, link: str, density_kg_m3: float,
+                         library: MeshLibrary) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass (kg), centre of mass ``p_LoCm_L`` (m) and inertia about it in the link's axes
+    (kg·m², 3×3) of ``link``'s visual meshes as closed solids of uniform density (as
+    sample_models/generate.py makes the samples' masses), the parts combined by the parallel-axis
+    theorem. Raises ``ModelError`` naming the visual when a mesh is missing or not closed."""
+    if not (math.isfinite(density_kg_m3) and density_kg_m3 > 0):
+        raise ModelError(f"density must be positive and finite (kg/m³), got {density_kg_m3!r}")
+    parts = []
+    for visual in doc.link(link).visuals:
+        element = f"link '{link}' visual {visual.index}"
+        if visual.geometry.kind != "mesh":
+            raise ModelError(f"{element}: a {visual.geometry.kind}, not a mesh: its mass is not "
+                             "taken from the geometry")
+        mesh, problem = library.load(doc, visual)
+        if mesh is None:
+            raise ModelError(f"{element}: {problem.message if problem else 'no mesh'}")
+        if not mesh.is_volume:
+            raise ModelError(f"{element}: the mesh is not a closed solid: it has no volume")
+        solid = mesh.copy()
+        solid.apply_transform(visual.origin.matrix())   # into the link frame
+        solid.density = density_kg_m3
+        parts.append((float(solid.mass), np.asarray(solid.center_mass, dtype=float),
+                      np.asarray(solid.moment_inertia, dtype=float)))
+    if not parts:
+        raise ModelError(f"link '{link}' has no visual mesh to take a mass from")
+    mass_kg = float(sum(m for m, _, _ in parts))
+    p_LoCm_L = np.sum([m * p for m, p, _ in parts], axis=0) / mass_kg
+    I_Cm = np.sum([parallel_axis(I_part, m, p - p_LoCm_L) for m, p, I_part in parts], axis=0)
+    return mass_kg, p_LoCm_L, I_Cm
