@@ -39,6 +39,8 @@ GALLERY = (
      "04-opened-drake-plane", "Drake's Plane.URDF opened from an uploaded .zip of its folder"),
     ("test_keyboard_shortcuts_delete_undo_redo_frame_and_deselect", "01-f-framed-the-wing",
      "F pressed on the page: the camera frames the selected wing"),
+    ("test_link_inspector_mass_joint_and_inertia_from_the_meshes", "05-link-inspector",
+     "A link in the inspector: mass, centre of mass, inertia from its meshes, its joint's origin"),
     ("test_atmosphere_fields_fly_a_gust_then_turbulence", "04-gust",
      "Fly tab, Atmosphere: an upward 1−cos gust, the moving air drawn in cyan"),
     ("test_cameras_replay_and_zoom_to_fit_after_the_flight", "06-chase-camera",

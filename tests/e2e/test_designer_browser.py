@@ -8,6 +8,7 @@ gallery of docs/studio.md.
 from __future__ import annotations
 
 import io
+import re
 import time
 import zipfile
 from pathlib import Path
@@ -24,6 +25,7 @@ from .pages import coefficient_status, field, open_studio, server_doc, show_tab,
 pytestmark = pytest.mark.browser
 
 SAMPLE_PLANE = ROOT / "sample_models" / "plane" / "plane.urdf"
+SAMPLE_GLIDER = ROOT / "sample_models" / "glider" / "glider.urdf"
 DRAKE_PLANE = ROOT / "tests" / "data" / "drake" / "Wingeron" / "Plane.URDF"
 WING = "left_wing_force"
 DESIGN_VIEWPORT = {"width": 1600, "height": 1000}
@@ -190,4 +192,38 @@ def test_keyboard_shortcuts_delete_undo_redo_frame_and_deselect(browser, model_c
                "Esc to deselect")
     assert field(page, "chord (m)").count() == 0, "the inspector shows no element"
     shot(page, "02-esc-deselected")
+    page.close()
+
+
+def test_link_inspector_mass_joint_and_inertia_from_the_meshes(browser, model_copy,
+                                                               start_server, shot) -> None:
+    """Pick a link in the tree: its mass and its joint's origin are fields, and *Mass and
+    inertia from the meshes* at the foam density writes what the sample generator wrote for the
+    glider's wing (read back from the autosave)."""
+    model = model_copy(SAMPLE_GLIDER)
+    written = Document.load(model).link("wing").inertial
+    server = start_server(model)
+    page = open_studio(browser, server.url)
+    _select(page, "link elevator")
+    mass = field(page, "mass (kg)")
+    mass.fill("0.0125")
+    mass.press("Tab")
+    wait_until(lambda: server_doc(model).link("elevator").inertial.mass_kg == 0.0125, 30,
+               "the mass edit")
+    joint = field(page, "joint origin xyz (m)")
+    joint.fill("-0.35 0 0.01")
+    joint.press("Tab")
+    wait_until(lambda: server_doc(model).joint("elevator_joint").origin.xyz == (-0.35, 0.0, 0.01),
+               30, "the joint edit")
+
+    _select(page, "link wing")
+    density = field(page, "density (kg/m³)")
+    density.fill("35")
+    density.press("Tab")
+    page.get_by_role("button", name="Mass and inertia from the meshes").click()
+    wait_until(lambda: server_doc(model).link("wing").inertial.origin.rpy == (0.0, 0.0, 0.0)
+               and abs(server_doc(model).link("wing").inertial.mass_kg - written.mass_kg)
+               < 1e-5 * written.mass_kg, 30, "the wing's mass from its mesh")
+    page.get_by_text(re.compile(r"mass: [\d.]+ kg")).first.wait_for(timeout=10_000)
+    shot(page, "05-link-inspector")
     page.close()

@@ -22,6 +22,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import viser
 
 from wingstudio.aero.airfoils import AirfoilError, read_dat
@@ -358,13 +359,18 @@ class Inspector:
         with self.session.lock:
             mass_kg, p_LoCm_L, I_Cm = mesh_mass_properties(self.session.doc, target.name,
                                                            density_kg_m3, self.meshes)
-        inertia = (I_Cm[0, 0], I_Cm[0, 1], I_Cm[0, 2], I_Cm[1, 1], I_Cm[1, 2], I_Cm[2, 2])
-        com = Origin((float(p_LoCm_L[0]), float(p_LoCm_L[1]), float(p_LoCm_L[2])),
-                     (0.0, 0.0, 0.0))
+        # 6 significant digits as the sample generator writes them; what is float noise of the
+        # mesh against the largest entry (a symmetric part's off-diagonals, its y) is written 0
+        scale_m = float(np.abs(p_LoCm_L).max(initial=0.0))
+        inertia = _rounded(np.array([I_Cm[0, 0], I_Cm[0, 1], I_Cm[0, 2], I_Cm[1, 1], I_Cm[1, 2],
+                                     I_Cm[2, 2]]), float(np.abs(I_Cm).max()))
+        x, y, z = _rounded(p_LoCm_L, scale_m)
+        com = Origin((x, y, z), (0.0, 0.0, 0.0))
+        mass_kg = float(f"{mass_kg:.6g}")
         self._apply(f"mass and inertia of link {target.name} from its meshes "
                     f"({P.format_number(density_kg_m3)} kg/m³)",
                     lambda doc: doc.update_inertial(target.name, mass_kg=mass_kg, origin=com,
-                                                    inertia=[float(v) for v in inertia]))
+                                                    inertia=inertia))
 
     def _from_meshes_clicked(self, client: viser.ClientHandle | None) -> None:
         try:
@@ -443,6 +449,11 @@ def _free_path(path: Path, content: bytes) -> Path:
         n += 1
         candidate = path.with_name(f"{path.stem}-{n}{path.suffix}")
     return candidate
+
+
+def _rounded(values: np.ndarray, largest: float) -> list[float]:
+    """``values`` to 6 significant digits, those below 1e-9 × ``largest`` as 0."""
+    return [0.0 if abs(v) < 1e-9 * largest else float(f"{v:.6g}") for v in values.tolist()]
 
 
 def _none_pattern(target: Any) -> tuple[Any, ...]:
