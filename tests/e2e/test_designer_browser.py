@@ -8,6 +8,7 @@ gallery of docs/studio.md.
 from __future__ import annotations
 
 import io
+import re
 import time
 import zipfile
 from pathlib import Path
@@ -24,6 +25,7 @@ from .pages import coefficient_status, field, open_studio, server_doc, show_tab,
 pytestmark = pytest.mark.browser
 
 SAMPLE_PLANE = ROOT / "sample_models" / "plane" / "plane.urdf"
+SAMPLE_GLIDER = ROOT / "sample_models" / "glider" / "glider.urdf"
 DRAKE_PLANE = ROOT / "tests" / "data" / "drake" / "Wingeron" / "Plane.URDF"
 WING = "left_wing_force"
 DESIGN_VIEWPORT = {"width": 1600, "height": 1000}
@@ -132,4 +134,96 @@ def test_opening_an_uploaded_folder_replaces_the_document_and_its_history(
     assert field(page, "chord (m)").input_value() == "0.228"
     shot(page, "04-opened-drake-plane")
     assert Document.load(model).force_element(WING).chord_m == 0.18, "the old model is untouched"
+    page.close()
+
+
+def test_keyboard_shortcuts_delete_undo_redo_frame_and_deselect(browser, model_copy,
+                                                                start_server, shot) -> None:
+    """Delete, Ctrl+Z, Ctrl+Shift+Z, F and Esc pressed on the page (viser's command hotkeys)
+    do what the buttons do; a key typed in a field stays in the field."""
+    from .pages import scene_geometry
+    from .viser_wire import WireLog
+
+    model = model_copy(SAMPLE_PLANE)
+    server = start_server(model)
+    wire = WireLog.listen(browser)
+    page = open_studio(browser, server.url)
+    wing = Document.load(model).force_element(WING)
+    _select(page, f"force element {WING}")
+    field(page, "chord (m)").wait_for()
+    chord = field(page, "chord (m)")
+    chord.click()
+    chord.press("End")
+    chord.press("Delete")   # in a field the key edits the text (nothing after the end)
+    page.evaluate("document.activeElement && document.activeElement.blur()")
+    time.sleep(1.0)
+
+    def elements() -> set[str]:
+        return {e.name for e in server_doc(model).force_elements}
+
+    X_WL, _ = scene_geometry(model)
+    p_W = (X_WL[wing.parent] @ wing.origin.matrix())[:3, 3]
+    since = time.monotonic()
+    page.keyboard.press("f")
+
+    def framed() -> bool:
+        page.wait_for_timeout(100)   # Playwright hands the websocket frames over in its calls
+        return any(np.allclose(m["look_at"], p_W, atol=1e-6) for _, m in wire.messages(since)
+                   if m["type"] == "SetCameraLookAtMessage")
+
+    wait_until(framed, 30, "F to frame the wing")
+    shot(page, "01-f-framed-the-wing")
+
+    page.keyboard.press("Delete")
+    wait_until(lambda: WING not in elements(), 30, "Delete to remove the wing")
+    page.keyboard.press("Control+z")
+    wait_until(lambda: WING in elements(), 30, "Ctrl+Z to bring it back")
+    page.keyboard.press("Control+Shift+z")
+    wait_until(lambda: WING not in elements(), 30, "Ctrl+Shift+Z to remove it again")
+    page.keyboard.press("Control+z")
+    wait_until(lambda: WING in elements(), 30, "Ctrl+Z once more")
+    assert server_doc(model).force_element(WING).chord_m == wing.chord_m
+
+    _select(page, f"force element {WING}")
+    field(page, "chord (m)").wait_for()
+    page.evaluate("document.activeElement && document.activeElement.blur()")
+    page.keyboard.press("Escape")
+    wait_until(lambda: page.get_by_label("element").input_value() == "(nothing)", 30,
+               "Esc to deselect")
+    assert field(page, "chord (m)").count() == 0, "the inspector shows no element"
+    shot(page, "02-esc-deselected")
+    page.close()
+
+
+def test_link_inspector_mass_joint_and_inertia_from_the_meshes(browser, model_copy,
+                                                               start_server, shot) -> None:
+    """Pick a link in the tree: its mass and its joint's origin are fields, and *Mass and
+    inertia from the meshes* at the foam density writes what the sample generator wrote for the
+    glider's wing (read back from the autosave)."""
+    model = model_copy(SAMPLE_GLIDER)
+    written = Document.load(model).link("wing").inertial
+    server = start_server(model)
+    page = open_studio(browser, server.url)
+    _select(page, "link elevator")
+    mass = field(page, "mass (kg)")
+    mass.fill("0.0125")
+    mass.press("Tab")
+    wait_until(lambda: server_doc(model).link("elevator").inertial.mass_kg == 0.0125, 30,
+               "the mass edit")
+    joint = field(page, "joint origin xyz (m)")
+    joint.fill("-0.35 0 0.01")
+    joint.press("Tab")
+    wait_until(lambda: server_doc(model).joint("elevator_joint").origin.xyz == (-0.35, 0.0, 0.01),
+               30, "the joint edit")
+
+    _select(page, "link wing")
+    density = field(page, "density (kg/m³)")
+    density.fill("35")
+    density.press("Tab")
+    page.get_by_role("button", name="Mass and inertia from the meshes").click()
+    wait_until(lambda: server_doc(model).link("wing").inertial.origin.rpy == (0.0, 0.0, 0.0)
+               and abs(server_doc(model).link("wing").inertial.mass_kg - written.mass_kg)
+               < 1e-5 * written.mass_kg, 30, "the wing's mass from its mesh")
+    page.get_by_text(re.compile(r"mass: [\d.]+ kg")).first.wait_for(timeout=10_000)
+    shot(page, "05-link-inspector")
     page.close()

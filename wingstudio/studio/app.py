@@ -25,6 +25,7 @@ from typing import Literal
 
 import numpy as np
 import viser
+from viser._messages import HotkeyKey, KeyModifier
 
 from wingstudio._resources import data_dir, sample_model
 from wingstudio.model import Document, ModelError, transplant
@@ -38,11 +39,11 @@ from .export_panel import add_export_panel
 from .flight_panel import FlightPanel
 from .gizmo import SelectionGizmo
 from .inspector import Inspector
-from .live import DRAG_RGB, LIFT_RGB, THRUST_RGB, LivePanel
+from .live import DRAG_RGB, LIFT_RGB, SLIPSTREAM_RGB, THRUST_RGB, LivePanel
 from .meshes import MeshLibrary, pick_point
 from .opening import unpack_model
 from .plan_panel import PlanPanel
-from .scene import SceneView, collision_legend
+from .scene import SceneView, collision_legend, framing
 from .selection import Selection, all_selections
 from .session import Change, EditSession
 from .study_panel import StudyPanel
@@ -62,7 +63,6 @@ FLY_START = ("**Start here:** *Fly from trim* finds the trim (inputs and attitud
              "below with the inputs as they are set: at elevator 0 most models are not trimmed "
              "and dive or stall within seconds.")
 AERO_PANEL_WIDTH_PX = 560
-FOV_DEG = 75.0   # viser's default vertical field of view
 MIRROR_TOLERANCE = 0.02   # mirrored links' origins may differ by this (× the model's size)
 DEFAULT_MODEL = sample_model("glider", "glider.urdf")
 BUNDLED_MODELS = {  # the start page's models, by name (sample_models/README.md describes them)
@@ -123,7 +123,8 @@ class Studio:
             self._model_md = gui.add_markdown(self._model_text())
             self._legend_md = gui.add_markdown(collision_legend(session.doc))
             self._build_edit_panel(gui)
-            self.inspector = Inspector(gui, session, self.notify, self.select)
+            self.inspector = Inspector(gui, session, self.notify, self.select,
+                                       meshes=self.view.meshes)
         with self.tab_aero:
             self.coefficients = CoefficientPanel(gui)
             gui.add_markdown(LEGEND)
@@ -198,6 +199,7 @@ class Studio:
         for label, actions in groups.items():
             group = gui.add_button_group(label, tuple(name for name, _ in actions))
             self._watch_group(group, dict(actions))
+        self._add_shortcuts(gui)
         self._place = gui.add_button("Place on mesh", hint="then click the model's surface")
         self._place.on_click(self._toggle_place)
         snap = gui.add_number("gizmo snap (m, 0 = off)", 0.0, min=0.0, step=0.001)
@@ -281,9 +283,34 @@ class Studio:
         value = self._tree.value
         self.select(None if value == NONE else Selection.parse(value), event.client)
 
+    def _add_shortcuts(self, gui: viser.GuiApi) -> None:
+        """The editor's keyboard shortcuts, as viser commands with hotkeys (also in the command
+        palette, Ctrl+K): the page catches the keys (not while typing in a field) and the server
+        runs the same actions as the buttons."""
+        shortcuts: tuple[tuple[str, str, HotkeyKey, KeyModifier | None, Callable[
+                [viser.ClientHandle | None], object]], ...] = (
+            ("Undo", "undo the last edit", "Z", "cmd/ctrl", lambda c: self.session.undo()),
+            ("Redo", "redo the edit undone last", "Z", "cmd/ctrl+shift",
+             lambda c: self.session.redo()),
+            ("Delete the selection", "its element goes (undo brings it back)", "delete", None,
+             self._delete_selected),
+            ("Frame the selection", "zoom the camera to it", "F", None, self.frame_selection),
+            ("Deselect", "clear the selection", "escape", None, self.deselect))
+        for label, description, key, modifier, action in shortcuts:
+            command = gui.add_command(label, description=description, hotkey=key,
+                                      modifier=modifier)
+            self._on_shortcut(command, action)
+
+    def _on_shortcut(self, command: viser.CommandHandle,
+                     action: Callable[[viser.ClientHandle | None], object]) -> None:
+        def triggered(event: viser.CommandEvent) -> None:
+            self._command(event, lambda: action(event.client))
+
+        command.on_trigger(triggered)
+
     # --- commands -------------------------------------------------------------------------------
 
-    def _command(self, event: viser.GuiEvent, action) -> None:
+    def _command(self, event: viser.GuiEvent | viser.CommandEvent, action) -> None:
         try:
             action()
         except ModelError as err:
@@ -546,13 +573,7 @@ class Studio:
     def _framing(self, selection: Selection | None) -> tuple[np.ndarray, np.ndarray]:
         """Camera target and position (world) that show ``selection`` (None: the whole model)
         from the front-left-above, its bounding sphere filling the view."""
-        points_W = self._points_W(selection)
-        lo, hi = points_W.min(axis=0), points_W.max(axis=0)
-        centre = (lo + hi) / 2
-        radius_m = max(float(np.linalg.norm(hi - lo)) / 2, 0.05 * (self.view.scale_m or 1.0))
-        direction = np.array([0.9, 1.1, 0.8]) / np.linalg.norm([0.9, 1.1, 0.8])
-        distance_m = radius_m / np.tan(np.radians(FOV_DEG) / 2) * 1.1
-        return centre, centre + distance_m * direction
+        return framing(self._points_W(selection), 0.05 * (self.view.scale_m or 1.0))
 
     def _points_W(self, selection: Selection | None) -> np.ndarray:
         """Corner points (world) of what ``selection`` covers: its link's meshes, or the
@@ -618,7 +639,9 @@ def arrow_legend() -> str:
         return f'<span style="color: rgb({r},{g},{b})">■</span> {name}'
 
     return (f"**Arrows** at each wing and thruster: {swatch(LIFT_RGB, 'lift')} · "
-            f"{swatch(DRAG_RGB, 'drag')} · {swatch(THRUST_RGB, 'thrust')}; an arrow as long as "
+            f"{swatch(DRAG_RGB, 'drag')} · {swatch(THRUST_RGB, 'thrust')} · "
+            f"{swatch(SLIPSTREAM_RGB, 'moving air')} (wind, gust, turbulence, propwash: where it "
+            "goes in 50 ms); a force arrow as long as "
             "0.4 × the model's size is its weight (× *arrow scale*).")
 
 

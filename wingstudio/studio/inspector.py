@@ -22,6 +22,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import viser
 
 from wingstudio.aero.airfoils import AirfoilError, read_dat
@@ -31,8 +32,12 @@ from wingstudio.model.paths import resolve_reference
 from wingstudio.model.views import Collision, Geometry, Link, Origin, Wing
 
 from .debounce import Debouncer
+from .meshes import MeshLibrary, mesh_mass_properties
 from .selection import Selection
 from .session import EditSession
+
+DEFAULT_DENSITY_KG_M3 = 35.0
+"""The density field's first value: EPP / Depron foam, the sample models' wings and tail."""
 
 _UNITS = {"_m": "m", "_deg": "deg", "_mps": "m/s", "_rad": "rad", "_m2": "m²"}
 _SKIPPED = {"name", "kind", "parent", "origin", "axis", "profile"}
@@ -64,8 +69,10 @@ class Inspector:
     container."""
 
     def __init__(self, gui: viser.GuiApi, session: EditSession, notify: Notify,
-                 select: Callable[[Selection], None], debounce_s: float = 0.7) -> None:
+                 select: Callable[[Selection], None], debounce_s: float = 0.7,
+                 meshes: MeshLibrary | None = None) -> None:
         self.gui = gui
+        self.meshes = meshes
         self.session = session
         self.notify = notify
         self.select = select
@@ -130,7 +137,10 @@ class Inspector:
         with self._folder:
             if isinstance(target, Link):
                 self._title.content = f"**link {target.name}**"
-                self._handles.append(self.gui.add_markdown(_link_text(target)))
+                summary = self.gui.add_markdown(_link_text(target))
+                self._handles.append(summary)
+                self._texts.append((summary, _link_text))
+                self._link_fields(target)
             elif isinstance(target, Collision):
                 self._title.content = f"**collision {target.index} of link {target.link}**"
                 self._collision_fields(target)
@@ -145,15 +155,48 @@ class Inspector:
     # --- builders -----------------------------------------------------------------------------
 
     def _origin_fields(self, origin_of: Callable[[Any], Origin], commit: Callable[[Origin], None],
-                       rpy_note: str = "") -> None:
+                       rpy_note: str = "", prefix: str = "") -> None:
         def set_xyz(value: tuple[float, float, float], target: Any) -> None:
             commit(Origin(value, origin_of(target).rpy))
 
         def set_rpy(value: tuple[float, float, float], target: Any) -> None:
             commit(Origin(origin_of(target).xyz, value))
 
-        self._vector("origin xyz (m)", lambda t: origin_of(t).xyz, set_xyz)
-        self._vector(f"origin rpy (rad){rpy_note}", lambda t: origin_of(t).rpy, set_rpy)
+        self._vector(f"{prefix}origin xyz (m)", lambda t: origin_of(t).xyz, set_xyz)
+        self._vector(f"{prefix}origin rpy (rad){rpy_note}", lambda t: origin_of(t).rpy, set_rpy)
+
+    def _link_fields(self, link: Link) -> None:
+        """A link's mass and centre of mass (its ``<inertial>``, the tensor kept about the centre
+        of mass) and the origin of the joint that carries it, each one undoable edit."""
+        name = link.name
+        if link.inertial is not None:
+            self._scalar("mass (kg)", lambda t: t.inertial.mass_kg, lambda v, t: self._apply(
+                f"edit link {name} mass", lambda doc: doc.update_inertial(name, mass_kg=v)))
+            self._origin_fields(lambda t: t.inertial.origin, lambda o: self._apply(
+                f"edit link {name} centre of mass",
+                lambda doc: doc.update_inertial(name, origin=o)), prefix="centre of mass ")
+        if (link.inertial is not None and self.meshes is not None
+                and any(v.geometry.kind == "mesh" for v in link.visuals)):
+            self._density = self.gui.add_text(
+                "density (kg/m³)", P.format_number(DEFAULT_DENSITY_KG_M3),
+                hint="of the link's visual meshes as uniform solids (foam 35, balsa 160, "
+                     "PLA 1240)")
+            button = self.gui.add_button(
+                "Mass and inertia from the meshes",
+                hint="mass, centre of mass and inertia of the visual meshes at this density, as "
+                     "one undoable edit")
+            button.on_click(lambda event: self._from_meshes_clicked(event.client))
+            self._handles += [self._density, button]
+        joint = next((j for j in self.session.doc.joints if j.child == name), None)
+        if joint is not None:
+            title = self.gui.add_markdown(f"**joint {joint.name}** ({joint.type}, from link "
+                                          f"{joint.parent})")
+            self._handles.append(title)
+            joint_name = joint.name
+            self._origin_fields(lambda t: self.session.doc.joint(joint_name).origin,
+                                lambda o: self._apply(f"move joint {joint_name}",
+                                                      lambda doc: doc.update_joint(joint_name, o)),
+                                prefix="joint ")
 
     def _collision_fields(self, c: Collision) -> None:
         link, index = c.link, c.index
@@ -306,6 +349,35 @@ class Inspector:
             if new_name != before.name:
                 self.select(Selection.force_element(new_name))
 
+    def inertia_from_meshes(self, density_kg_m3: float) -> None:
+        """Give the selected link the mass, centre of mass and inertia of its visual meshes as
+        uniform solids of ``density_kg_m3`` (one undoable edit; the centre of mass frame takes the
+        link's axes). Raises ``ModelError`` with the reason (no mesh, an open mesh...)."""
+        target = self.selection.resolve(self.session.doc) if self.selection else None
+        if not isinstance(target, Link) or self.meshes is None:
+            raise ModelError("select a link with visual meshes first")
+        with self.session.lock:
+            mass_kg, p_LoCm_L, I_Cm = mesh_mass_properties(self.session.doc, target.name,
+                                                           density_kg_m3, self.meshes)
+        # 6 significant digits as the sample generator writes them; what is float noise of the
+        # mesh against the largest entry (a symmetric part's off-diagonals, its y) is written 0
+        scale_m = float(np.abs(p_LoCm_L).max(initial=0.0))
+        inertia = _rounded(np.array([I_Cm[0, 0], I_Cm[0, 1], I_Cm[0, 2], I_Cm[1, 1], I_Cm[1, 2],
+                                     I_Cm[2, 2]]), float(np.abs(I_Cm).max()))
+        x, y, z = _rounded(p_LoCm_L, scale_m)
+        com = Origin((x, y, z), (0.0, 0.0, 0.0))
+        mass_kg = float(f"{mass_kg:.6g}")
+        self._apply(f"mass and inertia of link {target.name} from its meshes "
+                    f"({P.format_number(density_kg_m3)} kg/m³)",
+                    lambda doc: doc.update_inertial(target.name, mass_kg=mass_kg, origin=com,
+                                                    inertia=inertia))
+
+    def _from_meshes_clicked(self, client: viser.ClientHandle | None) -> None:
+        try:
+            self.inertia_from_meshes(self._parse_number(self._density.value))
+        except (ModelError, ValueError) as err:
+            self.notify("Refused", str(err), client)
+
     def check_profile(self, profile: str) -> str:
         """``profile`` if a wing can use it; a file must exist in the model folder (a ``.dat``
         must read as airfoil coordinates). Raises ``ModelError`` with the reason."""
@@ -377,6 +449,11 @@ def _free_path(path: Path, content: bytes) -> Path:
         n += 1
         candidate = path.with_name(f"{path.stem}-{n}{path.suffix}")
     return candidate
+
+
+def _rounded(values: np.ndarray, largest: float) -> list[float]:
+    """``values`` to 6 significant digits, those below 1e-9 × ``largest`` as 0."""
+    return [0.0 if abs(v) < 1e-9 * largest else float(f"{v:.6g}") for v in values.tolist()]
 
 
 def _none_pattern(target: Any) -> tuple[Any, ...]:

@@ -35,8 +35,9 @@ from typing import Literal, TypedDict, cast
 
 import numpy as np
 import viser
-import viser.transforms as tf
+from scipy.spatial.transform import Rotation
 from viser import uplot
+from viser._messages import SetOrientationMessage, SetPositionMessage
 
 from wingstudio.aero import AeroInputError
 from wingstudio.dynamics import (
@@ -46,13 +47,14 @@ from wingstudio.dynamics import (
     State,
     WorldError,
 )
+from wingstudio.dynamics.atmosphere import INTENSITIES, Atmosphere, atmosphere_of
 from wingstudio.dynamics.flightrun import PLOT_POINTS, FlightRun, Frame, Telemetry
 from wingstudio.dynamics.world import GRAVITY_MPS2
 from wingstudio.flight import aircraft_simulation
 from wingstudio.model import ModelError
 from wingstudio.model.sim import SimModel
 
-from .scene import SceneView
+from .scene import SceneView, framing
 from .session import Change, EditSession
 
 LIFT_RGB = (40, 90, 255)
@@ -68,6 +70,14 @@ TRAIL_CHUNK = 64
 GROUND_Z_M = 0.0
 SLIPSTREAM_S = 0.05
 """A slipstream arrow is the air's velocity times this (s): the distance it moves in 50 ms."""
+CAMERAS = ("follow", "chase", "side", "fixed")
+"""Live cameras: *follow* keeps its offset from the aircraft (orbit it with the mouse), *chase*
+flies behind and above it along its heading, *side* watches it from its right (world −y),
+*fixed* stays where it is and turns to look at it."""
+CAMERA_DISTANCE = 3.0
+"""Chase and side cameras stand this many model sizes from the root origin."""
+
+NO_TURBULENCE = "none"
 
 _Color = Literal["red", "yellow", "blue"]  # of a notification
 
@@ -92,6 +102,17 @@ class FlightSetup:
     pitch_up_deg: float = 0.0
     planar: bool = False
     gamma_deg: float = 0.0  # flight-path angle, climb positive: the velocity's direction
+    gusts: tuple[str, ...] = ()  # 1−cos gusts in `simulate --gust` syntax (amp,length,dx:dy:dz,start)
+    turbulence: str | None = None  # Dryden intensity (light, moderate, severe) or None
+    seed: int = 0  # of the turbulence
+    ground_effect: bool = False  # each wing's lift and induced drag from its height over span
+
+    def atmosphere(self, model: SimModel) -> Atmosphere | None:
+        """The air of this setup (``None``: still), built as ``simulate --gust --turbulence
+        --seed`` builds it; ``ValueError`` names a bad gust."""
+        span_m = max((w.element.span_m for w in model.wings), default=1.0)
+        return atmosphere_of(self.gusts, self.turbulence, self.seed, wingspan_m=span_m,
+                             altitude_m=max(self.height_m, 1.0))
 
     def state(self, sim: Simulation, joint_positions: dict[str, float]) -> State:
         """The simulation's state for this setup, the joints at ``joint_positions`` (rad)."""
@@ -155,13 +176,13 @@ def input_sliders(model: SimModel) -> list[Slider]:
 
 class LiveScene:
     """The simulation's scene nodes: link groups moved to the body poses, arrows, labels, trail,
-    ground; and the follow camera.
+    ground; and the live cameras (:data:`CAMERAS`).
 
     Example::
 
         scene = LiveScene(server, view)
         scene.show(Frame.of(sim), sim.model, {"fuselage": ["/visual/fuselage"]},
-                   arrow_m_per_n=0.05, follow=True)
+                   arrow_m_per_n=0.05, camera="chase")
         scene.rest()                            # back to the edit pose
     """
 
@@ -183,28 +204,31 @@ class LiveScene:
         self.flying = False
 
     def show(self, frame: Frame, model: SimModel, links: dict[str, list[str]],
-             arrow_m_per_n: float, follow: bool) -> None:
-        """Draw ``frame``: ``links`` maps each body to the scene groups that follow it."""
+             arrow_m_per_n: float, camera: str | None = "follow") -> None:
+        """Draw ``frame``: ``links`` maps each body to the scene groups that follow it; the
+        tabs' cameras move as ``camera`` (one of :data:`CAMERAS`) says, or stay (``None``)."""
         with self.server.atomic():  # nested in the panel's frame; alone when called directly
             self._set_flying(True)
-            for body, groups in links.items():
-                X_WB = frame.X_WB.get(body)
-                rest = self.view.X_WL.get(body)
-                if X_WB is None or rest is None:
-                    continue
-                delta = X_WB @ np.linalg.inv(rest)
-                wxyz = tf.SO3.from_matrix(delta[:3, :3]).wxyz
-                for group in groups:
-                    handle = self.server.scene.get_handle_by_name(group)
-                    if handle is not None:
-                        handle.wxyz = wxyz
-                        handle.position = delta[:3, 3]
-                        self._moved.add(group)
+            bodies = [b for b in links if b in frame.X_WB and b in self.view.X_WL]
+            if bodies:
+                # every body at once: its groups move by X_WB · X_WL⁻¹ (edit pose → flown pose)
+                delta = (np.stack([frame.X_WB[b] for b in bodies])
+                         @ np.linalg.inv(np.stack([self.view.X_WL[b] for b in bodies])))
+                xyzw = Rotation.from_matrix(delta[:, :3, :3]).as_quat()
+                for k, body in enumerate(bodies):
+                    wxyz = (float(xyzw[k, 3]), float(xyzw[k, 0]), float(xyzw[k, 1]),
+                            float(xyzw[k, 2]))
+                    position = tuple(delta[k, :3, 3].tolist())
+                    for group in links[body]:
+                        handle = self.server.scene.get_handle_by_name(group)
+                        if handle is not None:
+                            _send_pose(handle, wxyz, position)
+                            self._moved.add(group)
             self._draw_arrows(frame, arrow_m_per_n)
             self._draw_labels(frame)
             self._draw_trail(frame.X_WB[model.root][:3, 3], frame.t_s)
-            if follow:
-                self._follow(frame.X_WB[model.root][:3, 3])
+            if camera is not None:
+                self._aim(camera, frame.X_WB[model.root])
 
     def rest(self, camera_target_W: np.ndarray | None = None) -> None:
         """Back to the edit pose: groups at identity, no arrows, labels or trail; a follow
@@ -272,7 +296,7 @@ class LiveScene:
             else:
                 if label.text != text:
                     label.text = text
-                label.position = position
+                _send_pose(label, None, tuple(position.tolist()))
 
     def _draw_trail(self, p_WR: np.ndarray, t_s: float) -> None:
         """A point every :data:`TRAIL_EVERY_S` of simulated time, in chunks of
@@ -297,6 +321,34 @@ class LiveScene:
             self._trail_nodes[chunk].points = segments
             self._trail_nodes[chunk].colors = np.broadcast_to(
                 np.array(TRAIL_RGB, np.uint8), segments.shape).copy()
+
+    def _aim(self, camera: str, X_WR: np.ndarray) -> None:
+        """Point every tab's camera at the root origin of pose ``X_WR`` as ``camera`` says."""
+        if camera == "follow":
+            self._follow(X_WR[:3, 3])
+            return
+        p_W = X_WR[:3, 3]
+        d_m = CAMERA_DISTANCE * (self.view.scale_m or 1.0)
+        heading = np.array([X_WR[0, 0], X_WR[1, 0], 0.0])
+        norm = float(np.linalg.norm(heading))
+        heading = heading / norm if norm > 1e-6 else np.array([1.0, 0.0, 0.0])
+        offsets = {"chase": d_m * (0.35 * np.array([0.0, 0.0, 1.0]) - heading),
+                   "side": d_m * np.array([0.0, -1.0, 0.15])}
+        for client in self.server.get_clients().values():
+            with client.atomic():
+                if camera in offsets:
+                    client.camera.up_direction = (0.0, 0.0, 1.0)
+                    client.camera.position = p_W + offsets[camera]
+                client.camera.look_at = p_W
+
+    def frame_points(self, points_W: np.ndarray) -> None:
+        """Zoom every tab to fit ``points_W`` (n, 3): a finished flight's path."""
+        look_at, position = framing(points_W, self.view.scale_m or 1.0)
+        for client in self.server.get_clients().values():
+            with client.atomic():
+                client.camera.up_direction = (0.0, 0.0, 1.0)
+                client.camera.position = position
+                client.camera.look_at = look_at
 
     def _follow(self, target_W: np.ndarray) -> None:
         """Translate each tab's camera so that it looks at ``target_W`` from where it did (a
@@ -334,6 +386,10 @@ class LivePanel:
                              ground_z_m=GROUND_Z_M)
         self._wake = self.run.lock
         self._built_setup: FlightSetup | None = None
+        self._frames: list[Frame] = []   # what was drawn of this run, for its replay
+        self._replay_t: float | None = None
+        self._setting_replay = False
+        self._aimed_t_s = -1.0
         self._build_gui(session.doc.simulation_view())
         session.on_change(self._document_changed)
 
@@ -372,9 +428,16 @@ class LivePanel:
     @property
     def setup(self) -> FlightSetup:
         """The initial condition the panel's fields describe (used at the next reset)."""
+        amplitude = float(self._gust_amplitude.value)
+        gust = (f"{amplitude:g},{float(self._gust_length.value):g},"
+                f"{self._gust_direction.value.strip()},{float(self._gust_start.value):g}")
+        turbulence = self._turbulence.value
         return FlightSetup(float(self._speed.value), float(self._height.value),
                            float(self._pitch.value), self._mode.value == "planar (x-z)",
-                           float(self._gamma.value))
+                           float(self._gamma.value), gusts=(gust,) if amplitude != 0.0 else (),
+                           turbulence=None if turbulence == NO_TURBULENCE else turbulence,
+                           seed=int(self._seed.value),
+                           ground_effect=bool(self._ground_effect.value))
 
     def fly_from(self, setup: FlightSetup, inputs: dict[str, float],
                  joint_positions: dict[str, float] | None = None) -> concurrent.futures.Future:
@@ -393,14 +456,18 @@ class LivePanel:
         return self.play()
 
     def play(self) -> concurrent.futures.Future:
-        """Fly (building the world first if there is none)."""
+        """Fly (building the world first if there is none); a replay ends."""
+        with self._wake:
+            self._replay_t = None
         return self.run.play()
 
     def pause(self) -> concurrent.futures.Future:
         return self.run.pause()
 
     def step(self) -> concurrent.futures.Future:
-        """One time step of the simulation (1 ms by default), then pause."""
+        """One time step of the simulation (1 ms by default), then pause; a replay ends."""
+        with self._wake:
+            self._replay_t = None
         return self.run.step()
 
     def reset(self) -> concurrent.futures.Future:
@@ -445,12 +512,43 @@ class LivePanel:
             self._pause_at = gui.add_number("pause at t (s, 0 = never)", 0.0, min=0.0, step=0.1)
             self._factor = gui.add_slider("speed (× real time)", 0.1, 4.0, 0.1, 1.0)
             self._arrow_scale = gui.add_slider("arrow scale (×)", 0.1, 10.0, 0.1, 1.0)
-            self._follow = gui.add_checkbox("follow camera", True)
+            self._camera = gui.add_dropdown(
+                "camera", CAMERAS, initial_value="follow",
+                hint="follow: keeps its offset (orbit with the mouse); chase: behind and above; "
+                     "side: from the right; fixed: stays and turns to the aircraft")
+            self._replay = gui.add_slider(
+                "replay t (s)", 0.0, 0.01, 0.01, 0.0, disabled=True,
+                hint="after a pause or a stop: drag to pose the aircraft and its arrows at any "
+                     "drawn instant of the run (Play goes on from where the run is)")
+        with gui.add_folder("Atmosphere", expand_by_default=False):
+            gui.add_markdown("Used at the next Reset (as `wingstudio simulate --gust "
+                             "--turbulence --seed --ground`).")
+            self._gust_amplitude = gui.add_number(
+                "gust amplitude (m/s, 0 = none)", 0.0, step=0.1,
+                hint="peak speed of a 1−cos discrete gust along its direction")
+            self._gust_length = gui.add_number("gust length (m)", 20.0, min=0.01, step=0.5,
+                                               hint="flight-path length over which it rises and falls")
+            self._gust_direction = gui.add_text(
+                "gust direction (world dx:dy:dz)", "0:0:1",
+                hint="the gust's direction in the world frame (x ahead at the start, y left, "
+                     "z up): 0:0:1 an upward gust")
+            self._gust_start = gui.add_number("gust start (s)", 1.0, min=0.0, step=0.1,
+                                              hint="when the gust front reaches the aircraft")
+            self._turbulence = gui.add_dropdown(
+                "turbulence", (NO_TURBULENCE, *INTENSITIES), initial_value=NO_TURBULENCE,
+                hint="Dryden turbulence of MIL-F-8785C at the start height")
+            self._seed = gui.add_number("turbulence seed", 0, min=0, step=1,
+                                        hint="the same seed flies through the same turbulence")
+            self._ground_effect = gui.add_checkbox(
+                "ground effect", False,
+                hint="each wing's lift rises and its induced drag falls near the ground "
+                     "(McCormick's factor of height over span)")
         self._play_button.on_click(lambda _: self.play())  # type: ignore[type-var]  # viser discards the callback's result, yet its stub wants None
         self._pause_button.on_click(lambda _: self.pause())  # type: ignore[type-var]  # viser discards the callback's result, yet its stub wants None
         self._step_button.on_click(lambda _: self.step())  # type: ignore[type-var]  # viser discards the callback's result, yet its stub wants None
         self._reset_button.on_click(lambda _: self.reset())  # type: ignore[type-var]  # viser discards the callback's result, yet its stub wants None
         self._arrow_scale.on_update(lambda _: self.run.redraw())
+        self._replay.on_update(lambda _: self._replay_moved())
         self._inputs_folder = gui.add_folder("Inputs")
         self._rebuild_sliders(model)
         with gui.add_folder("Telemetry"):
@@ -557,7 +655,12 @@ class LivePanel:
             model = self.session.doc.simulation_view()
         self._status.content = "**Building the world** (coefficient tables, DART)…"
         setup = self.setup
-        sim = aircraft_simulation(model, planar=setup.planar, ground_z_m=GROUND_Z_M)
+        try:
+            atmosphere = setup.atmosphere(model)
+        except ValueError as exc:
+            raise SimulationError(f"the Atmosphere fields: {exc}") from None
+        sim = aircraft_simulation(model, planar=setup.planar, ground_z_m=GROUND_Z_M,
+                                  atmosphere=atmosphere, ground=setup.ground_effect)
         self._rebuild_sliders(model)
         if sim.wing_names != self.telemetry.wing_names:
             self._rebuild_plots(sim.wing_names)
@@ -589,8 +692,13 @@ class LivePanel:
             return
         self._edited = False
         rest = self.view.X_WL.get(sim.model.root)
-        follow = bool(self._follow.value) and rest is not None
+        follow = self._camera.value != "fixed" and rest is not None
         self.scene.rest(rest[:3, 3] if follow and rest is not None else None)
+        with self._wake:
+            self._frames = [Frame.of(sim)]
+            self._replay_t = None
+        self._aimed_t_s = -1.0
+        self._set_replay_range(None)
 
     # --- drawing --------------------------------------------------------------------------------
 
@@ -599,11 +707,16 @@ class LivePanel:
         readout every :data:`TEXT_EVERY` frames and with the plots."""
         sim = self.sim
         with self.server.atomic():
-            if sim is not None and sim.time_s > 0.0:
+            frame = self._frame_to_show()
+            if sim is not None and frame is not None:
                 weight_n = GRAVITY_MPS2 * sum(b.mass_kg for b in sim.model.bodies)
                 m_per_n = 0.4 * (self.view.scale_m or 1.0) / max(weight_n, 1e-9)
-                self.scene.show(Frame.of(sim), sim.model, self._groups(sim.model),
-                                m_per_n * float(self._arrow_scale.value), bool(self._follow.value))
+                # the cameras move with a new instant only: a redraw of the same one (a slider,
+                # a download) leaves them where the user or the zoom-to-fit put them
+                camera = str(self._camera.value) if frame.t_s != self._aimed_t_s else None
+                self._aimed_t_s = frame.t_s
+                self.scene.show(frame, sim.model, self._groups(sim.model),
+                                m_per_n * float(self._arrow_scale.value), camera)
                 self.frames_drawn += 1
             if plots or self.frames_drawn % TEXT_EVERY == 0:
                 self._status.content = self._status_text()
@@ -612,9 +725,75 @@ class LivePanel:
             if plots and self.telemetry.rows:
                 self._draw_plots()
             if self._shown_state != self.run.state:
-                self._status.content = self._status_text()
                 self._shown_state = self.run.state
+                self._state_changed(self._shown_state)
+                self._status.content = self._status_text()
         self.server.flush()   # out now, as one websocket frame, rather than in viser's next window
+
+    def _frame_to_show(self) -> Frame | None:
+        """The recorded frame nearest the replay time while replaying a paused or stopped run;
+        else the simulation's frame (recorded for replay) once it has left t = 0; else None."""
+        sim = self.sim
+        if sim is None:
+            return None
+        with self._wake:
+            replay_t = self._replay_t
+            frames = self._frames
+        if replay_t is not None and self.run.state in ("paused", "stopped") and frames:
+            return frames[int(np.argmin([abs(f.t_s - replay_t) for f in frames]))]
+        if sim.time_s <= 0.0:
+            return None
+        frame = Frame.of(sim)
+        if not frames or frames[-1].t_s < frame.t_s:
+            frames.append(frame)
+        return frame
+
+    def _state_changed(self, state: str) -> None:
+        """A pause or a stop opens the replay of what was drawn; a stop (the ground, a
+        divergence) zooms every tab out to the whole flight path."""
+        if state in ("paused", "stopped"):
+            self._set_replay_range(self._frames[-1].t_s if self._frames else None)
+        elif state == "flying":
+            self._set_replay_range(None)
+        if state == "stopped" and self.recorder is not None and len(self.recorder):
+            path_W = np.stack([self.recorder.column(c) for c in ("x", "y", "z")], axis=1)
+            self.scene.frame_points(path_W)
+
+    def _set_replay_range(self, end_s: float | None) -> None:
+        """The replay slider over [0, ``end_s``] at its end, or disabled (``None``)."""
+        self._setting_replay = True
+        try:
+            if end_s is None or end_s <= 0.0:
+                self._replay.disabled = True
+                self._replay.value = 0.0  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+                return
+            self._replay.max = max(end_s, 0.01)
+            self._replay.value = end_s  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+            self._replay.disabled = False
+        finally:
+            self._setting_replay = False
+
+    def _replay_moved(self) -> None:
+        if self._setting_replay:
+            return
+        with self._wake:
+            self._replay_t = float(self._replay.value)
+        self.run.redraw()
+
+    def replay(self, t_s: float) -> concurrent.futures.Future:
+        """Pose the aircraft and its arrows at the drawn instant nearest ``t_s`` of the paused or
+        stopped run (the replay slider); the future resolves once that frame was sent."""
+        self._replay.value = t_s  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+        return self.run.submit(lambda: None)
+
+    @property
+    def replaying_s(self) -> float | None:
+        """The time of the frame the replay shows, or None when it shows the run as it is."""
+        with self._wake:
+            replay_t, frames = self._replay_t, self._frames
+        if replay_t is None or self.run.state not in ("paused", "stopped") or not frames:
+            return None
+        return frames[int(np.argmin([abs(f.t_s - replay_t) for f in frames]))].t_s
 
     def _groups(self, model: SimModel) -> dict[str, list[str]]:
         """The scene groups that follow each body: its links' visuals and collisions (merged
@@ -643,6 +822,10 @@ class LivePanel:
             words[self.run.state]
         if self.sim is not None and self.run.state in ("flying", "paused"):
             text += f" t = {self.sim.time_s:.2f} s"
+        replaying = self.replaying_s
+        if replaying is not None and self._frames:
+            text += (f"\n\n**Replay** t = {replaying:.2f} s of {self._frames[-1].t_s:.2f} s "
+                     "(drag *replay t*; Play goes on from the end)")
         if self._edited:
             text += "\n\n*The model changed since this run was built: press Reset to fly it.*"
         return text
@@ -654,7 +837,22 @@ class LivePanel:
                                                                               strict=True))
         return (f"t = {row[0]:.2f} s · height {row[2]:.2f} m · airspeed {row[1]:.2f} m/s · "
                 f"pitch {row[3]:+.1f}° nose up  \nα: {alphas or '—'}  \n"
-                f"inputs: {self._inputs_text()}  \n{self._speed_ratio_text()}")
+                f"inputs: {self._inputs_text()}  \n{self._air_text()}"
+                f"{self._speed_ratio_text()}")
+
+    def _air_text(self) -> str:
+        """The wind at the root origin now (world frame), when the run has an atmosphere, and
+        whether ground effect is on; a line of the readout (empty in still air)."""
+        sim, setup = self.sim, self._built_setup
+        if sim is None or setup is None:
+            return ""
+        words = []
+        if sim.atmosphere is not None:
+            w = sim.atmosphere.wind_W(sim.time_s, sim.root_pose()[:3, 3])
+            words.append(f"wind at the aircraft ({w[0]:+.2f}, {w[1]:+.2f}, {w[2]:+.2f}) m/s")
+        if setup.ground_effect:
+            words.append("ground effect on")
+        return " · ".join(words) + "  \n" if words else ""
 
     def _inputs_text(self) -> str:
         """The inputs the simulation is applying (clamped), in the sliders' units."""
@@ -681,6 +879,22 @@ class LivePanel:
         self._plots["pitch"].data = (t, table[:, 3])
         if "alpha" in self._plots:
             self._plots["alpha"].data = (t, *(table[:, k] for k in range(4, table.shape[1])))
+
+
+def _send_pose(handle: viser.SceneNodeHandle, wxyz: tuple[float, float, float, float] | None,
+               position: tuple[float, ...]) -> None:
+    """Move a scene node as its ``wxyz`` and ``position`` setters do, without their change
+    check (an ``np.allclose`` each, 8 % of the live thread: a flying aircraft moves every node
+    every frame, so the check never saves a message). Writes the handle's state where viser
+    1.1.1's setters do (so reading it back is right) and queues the same messages; ``wxyz``
+    None leaves the orientation."""
+    impl = handle._impl
+    if wxyz is not None:
+        impl.wxyz[:] = wxyz
+        impl.api._queue_scene_message(SetOrientationMessage(impl.name, wxyz))
+    impl.position[:] = position
+    impl.api._queue_scene_message(SetPositionMessage(impl.name, (position[0], position[1],
+                                                                 position[2])))
 
 
 def _palette(n: int) -> list[str]:
