@@ -47,11 +47,14 @@ from .elements import QUASI_STEADY_LIMIT  # elements imports this module lazily:
 __all__ = [
     "FLAG_COUNT",
     "FREE",
+    "HISTORY_KEEP",
+    "HISTORY_ROWS",
     "PLANAR",
     "PRISMATIC",
     "REVOLUTE",
     "ROW_F_COLUMNS",
     "WELD",
+    "downwash_angles",
     "generalised_force",
     "kinematics",
     "strip_flow",
@@ -410,6 +413,51 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
         if not math.isfinite(tau[k]):
             status |= NOT_FINITE
     return status
+
+
+HISTORY_ROWS = 4096  # the α history of the downwash keeps at most this many steps...
+HISTORY_KEEP = 2048  # ...then drops its oldest ones down to this many
+
+
+@_compiled
+def downwash_angles(row_out: np.ndarray, refs: np.ndarray, dw_i: np.ndarray, dw_f: np.ndarray,
+                    dw_row: np.ndarray, t: float, hist_t: np.ndarray, hist_a: np.ndarray,
+                    hist_n: np.ndarray, row_in: np.ndarray) -> None:
+    """The downwash ε of every strip row into ``row_in[:, 3]`` (docs/aero-model.md: the one
+    copy of the simulator's downwash): ``ε = eps0 + deps_dalpha · α_source(t − lag/V)``, V the
+    feeling wing's airspeed at its reference row, ``α_source`` the source wing's geometric α at
+    its reference row (``refs``), now and linearly interpolated (``np.interp``, clamped to the
+    oldest step) in the history of earlier steps.
+
+    ``row_out[:, 0:2]``: each row's ``vx, vz`` (strip frame, a flow-only pass's). ``dw_i``
+    (entries × 2): source and feeling wing; ``dw_f`` (entries × 3): ``eps0_rad, deps_dalpha,
+    lag_m``; ``dw_row``: the entry of each row (−1: no downwash, ε = 0). The history — times
+    ``hist_t`` (:data:`HISTORY_ROWS` + 1), every wing's α ``hist_a`` (wings × the same) and its
+    length ``hist_n[0]`` — first drops the steps at or after ``t`` (a repeated or earlier
+    time), then takes this one."""
+    n = hist_n[0]
+    while n > 0 and hist_t[n - 1] >= t:
+        n -= 1
+    hist_t[n] = t
+    for k in range(refs.shape[0]):
+        hist_a[k, n] = math.atan2(-row_out[refs[k], 1], row_out[refs[k], 0])
+    n += 1
+    if n > HISTORY_ROWS:
+        drop = n - HISTORY_KEEP
+        hist_t[:HISTORY_KEEP] = hist_t[drop:n].copy()
+        hist_a[:, :HISTORY_KEEP] = hist_a[:, drop:n].copy()
+        n = HISTORY_KEEP
+    hist_n[0] = n
+    times = hist_t[:n]
+    eps = np.empty(dw_i.shape[0])
+    for e in range(dw_i.shape[0]):
+        source, k = dw_i[e, 0], dw_i[e, 1]
+        speed = math.hypot(row_out[refs[k], 0], row_out[refs[k], 1])
+        delay = dw_f[e, 2] / speed if speed > 0.0 else 0.0
+        past = np.interp(t - delay, times, hist_a[source, :n])
+        eps[e] = dw_f[e, 0] + dw_f[e, 1] * past
+    for r in range(dw_row.shape[0]):
+        row_in[r, 3] = eps[dw_row[r]] if dw_row[r] >= 0 else 0.0
 
 
 @_compiled

@@ -500,7 +500,10 @@ class Simulation:
     def _build_downwash(self, downwash: Mapping[str, Any]) -> None:
         """Rows of each downwash-feeling wing (and its panel) and the source wing's index."""
         names = [w.name for w in self.wings]
-        self._downwash = []
+        self._downwash: list[str] = []
+        entries_i: list[tuple[int, int]] = []
+        entries_f: list[tuple[float, float, float]] = []
+        self._dw_row = np.full(len(self._bank.body), -1, dtype=np.int64)
         for name, d in downwash.items():
             for label, target in (("surface", name), ("source", getattr(d, "source", None))):
                 if target not in names:
@@ -512,9 +515,18 @@ class Simulation:
             if panel is not None:
                 rows.append(np.arange(*self._bank.ranges[self._bank.wings.index(panel)]))
             rows.append(np.array([self._bank.refs[k]]))
-            self._downwash.append((np.concatenate(rows), names.index(d.source), k,
-                                   float(d.eps0_rad), float(d.deps_dalpha), float(d.lag_m)))
-        self._alpha_history: list[tuple[float, np.ndarray]] = []
+            self._dw_row[np.concatenate(rows)] = len(entries_i)
+            entries_i.append((names.index(d.source), k))
+            entries_f.append((float(d.eps0_rad), float(d.deps_dalpha), float(d.lag_m)))
+            self._downwash.append(name)
+        self._dw_i = np.array(entries_i, dtype=np.int64).reshape(-1, 2)
+        self._dw_f = np.array(entries_f, dtype=float).reshape(-1, 3)
+        self._refs = np.ascontiguousarray(self._bank.refs[:len(self.wings)], dtype=np.int64)
+        rows_history = self._kernel.HISTORY_ROWS + 1
+        # the α history of the downwash's transport lag (kernel.downwash_angles)
+        self._hist_t = np.zeros(rows_history)
+        self._hist_a = np.zeros((len(self.wings), rows_history))
+        self._hist_n = np.zeros(1, dtype=np.int64)
 
     def _build_tree(self) -> None:
         """The joint tree for :func:`.kernel.kinematics` (layout in :mod:`.kernel`), read from
@@ -596,27 +608,6 @@ class Simulation:
         self._loaded = bool(self._bank.wings or self.thrusters)
         self._v_next: np.ndarray | None = None
         self._have_loads = False
-
-    def _downwash_angles(self, vx: np.ndarray, vz: np.ndarray) -> np.ndarray:
-        """ε per strip row: ``eps0 + deps_dalpha · α_source(t − lag/V)``, the source's α from
-        its reference row now and from the history of earlier steps (V: the feeling wing's)."""
-        refs = self._bank.refs[:len(self.wings)]
-        alpha = np.arctan2(-vz[refs], vx[refs])
-        speed = np.hypot(vx[refs], vz[refs])
-        t = self.time_s
-        history = self._alpha_history
-        while history and history[-1][0] >= t:
-            history.pop()
-        history.append((t, alpha))
-        if len(history) > 4096:
-            del history[:2048]
-        times = np.array([h[0] for h in history])
-        eps = np.zeros(len(self._bank.body))
-        for rows, source, k, eps0, slope, lag in self._downwash:
-            delay = lag / speed[k] if speed[k] > 0 else 0.0
-            past = np.interp(t - delay, times, np.array([h[1][source] for h in history]))
-            eps[rows] = eps0 + slope * past
-        return eps
 
     def _strip_poses_W(self) -> tuple[np.ndarray, np.ndarray]:
         """``(R_WB per row, p_W per row)`` of every strip row, from the kinematics of the
@@ -829,8 +820,8 @@ class Simulation:
         self._world.setTime(float(state.t_s))
         self._loads_valid = False
         self._v_next = None
-        if getattr(self, "_alpha_history", None) and not keep_history:
-            self._alpha_history.clear()
+        if hasattr(self, "_hist_n") and not keep_history:
+            self._hist_n[0] = 0
 
     def reset(self, state: State | None = None) -> None:
         """Start again from ``state`` (default: at rest at the origin, level), keeping the input;
@@ -899,7 +890,9 @@ class Simulation:
         vx = np.ascontiguousarray(self._row_out[:, 0])
         vz = np.ascontiguousarray(self._row_out[:, 1])
         if self._downwash:
-            self._row_in[:, 3] = self._downwash_angles(vx, vz)
+            K.downwash_angles(self._row_out, self._refs, self._dw_i, self._dw_f, self._dw_row,
+                              self.time_s, self._hist_t, self._hist_a, self._hist_n,
+                              self._row_in)
         if self._bank.has_controls:
             alpha = K.strip_flow_array(vx, vz, np.ascontiguousarray(self._row_in[:, 3]),
                                        bool(self._downwash))[0]

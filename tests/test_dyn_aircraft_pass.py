@@ -1,0 +1,54 @@
+"""The aircraft's simulation (``aircraft_simulation``: downwash with its transport lag, AVL
+control derivatives) flies the trajectories it flew before the downwash and the control
+increments moved into the compiled per-step pass: states recorded on main at 2031b3c, where
+both were evaluated in Python/numpy per step (tests/data/sim_reference/aircraft_2031b3c)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wingstudio.dynamics import Simulation
+from wingstudio.flight import aircraft_simulation
+from wingstudio.model import Document
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = ROOT / "tests/data/sim_reference/aircraft_2031b3c/trajectories.npz"
+AIRCRAFT = {
+    "drake": "tests/data/drake/Wingeron/Plane.URDF",
+    "plane": "sample_models/plane/plane.urdf",
+    "glider": "sample_models/glider/glider.urdf",
+}
+
+
+def fly(path: str, steps: int = 600) -> tuple[np.ndarray, Simulation]:
+    """The state every 100 steps of ``steps`` at 1 kHz from level flight at 12 m/s, the inputs
+    drawn anew every 50 steps uniformly within the middle 60 % of their limits (up to ±0.39 rad
+    of deflection on the plane: the linear, blended and flat-plate ranges of the control
+    increments)."""
+    sim = aircraft_simulation(Document.load(ROOT / path))
+    sim.reset(sim.initial_state(speed_mps=12.0))
+    lo, hi = sim.input_limits()
+    rng = np.random.default_rng(1)
+    states = []
+    for i in range(steps):
+        u = None
+        if len(sim.input) and i % 50 == 0:
+            u = lo + (hi - lo) * rng.uniform(0.2, 0.8, len(sim.input))
+            u = np.where(np.isfinite(u), u, 0.0)
+        sim.step(u)
+        if i % 100 == 99:
+            states.append(sim.state.vector().copy())
+    return np.array(states), sim
+
+
+@pytest.mark.parametrize("key", sorted(AIRCRAFT))
+def test_aircraft_trajectory_matches_the_python_evaluation(key: str) -> None:
+    states, sim = fly(AIRCRAFT[key])
+    assert sim.downwash and sim.controls  # both parts of the pass are exercised
+    reference = np.load(REFERENCE)[key]
+    assert states.shape == reference.shape
+    np.testing.assert_allclose(states, reference, rtol=0.0, atol=1e-9)
+    assert np.abs(states - states[0]).max() > 1e-3  # the inputs moved the aircraft
