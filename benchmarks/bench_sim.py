@@ -14,7 +14,11 @@ step); and where the time of a step goes: the loads (one ``getPositions``, one
 ``Σ Jᵀ·wrench``), of which the compiled pass alone; handing them to DART as one generalised force
 (``getForces``, ``setForces`` twice); the divergence check. The machine's core count and load
 average are printed first: on a shared machine the figures are only comparable as ratios. The best
-of ``--repeat`` runs is reported (other processes share the machine).
+of ``--repeat`` runs is reported (other processes share the machine). Beside each plain
+``Simulation``, the aircraft's simulation as ``wingstudio simulate`` flies it
+(``wingstudio.flight.aircraft_simulation``: configured tables, downwash with its transport lag,
+AVL control derivatives) from the same start with the same inputs: its step, real-time factor,
+overhead ratio and ratio to the plain step.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from benchlib import machine
 
 from wingstudio.dynamics import Simulation, kernel
 from wingstudio.dynamics.sampling import random_condition
+from wingstudio.flight import aircraft_simulation
 from wingstudio.model import Document
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -83,10 +88,7 @@ def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: in
 
         def pass_only(n: int, sim: Simulation = sim) -> None:
             q, v = sim._skel.getPositions(), sim._skel.getVelocities()
-            bank = sim._bank
-            args = (sim._tree_i, sim._tree_f, bank.row_i, bank.row_f, bank.nodes, sim._flags, q, v,
-                    sim._row_in, sim._thrust, sim._pose, sim._rel, sim._vel, sim._row_out,
-                    sim._wrench, sim._tau)
+            args = (*sim._pass_fast, q, v, *sim._pass_buffers, sim.time_s, *sim._pass_history)
             strip_pass = kernel.strip_pass
             for _ in range(n):
                 strip_pass(*args)
@@ -101,6 +103,10 @@ def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: in
                 sim._restore_joint_forces(sim._apply_loads())
 
         t_full = best_per_step(with_forces, steps, repeat, clock)
+        aircraft = aircraft_simulation(base.model, strips=strips)
+        t_aircraft = best_per_step(
+            lambda n, a=aircraft, start=start, u=u: (a.reset(start), a.run(n * a.dt_s, u))[-1],
+            steps, repeat, clock)
         if t_bare is None:
             t_bare = best_per_step(bare, steps, repeat, clock)
         sim.reset(start)
@@ -116,6 +122,10 @@ def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: in
         print(f"    bare DART step     {t_bare * 1e6:7.1f} µs   real-time factor "
               f"{sim.dt_s / t_bare:6.1f}×")
         print(f"    overhead ratio     {t_full / t_bare:7.2f}    (step with forces) / (bare step)")
+        print(f"    aircraft step      {t_aircraft * 1e6:7.1f} µs   real-time factor "
+              f"{aircraft.dt_s / t_aircraft:6.1f}×   overhead ratio {t_aircraft / t_bare:.2f}, "
+              f"{t_aircraft / t_full:.2f}× the plain step (aircraft_simulation: "
+              f"{len(aircraft.downwash)} downwash, {len(aircraft.controls)} control derivatives)")
         print(f"    parts: loads {t_loads * 1e6:.1f} µs (getPositions, getVelocities and the "
               f"compiled pass over {len(sim.body_names)} bodies and {rows} rows, which alone takes "
               f"{t_pass * 1e6:.1f} µs), generalised force in and out {t_apply * 1e6:.1f} µs "

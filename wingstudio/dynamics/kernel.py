@@ -29,6 +29,10 @@ Layouts (all C-contiguous; body ``b`` is DART's body index, parents before child
 - ``row_out`` (rows × 8): ``vx, vz, ω_y`` (strip frame, air included, before downwash), α, V,
   ``fx, fz, my`` (strip frame, about the strip centre).
 - ``nodes`` (6 × nodes): every table's ``cL, cD, cM`` node values, then the steps to the next node.
+- downwash (:func:`downwash_angles`): ``refs`` each wing's reference row; ``dw_i`` (entries × 2,
+  int64) source and feeling wing, ``dw_f`` (entries × 3) ``eps0_rad, deps_dalpha, lag_m``,
+  ``dw_row`` (rows, int64) each row's entry or −1; the α history ``hist_t`` (steps),
+  ``hist_a`` (wings × steps), ``hist_n`` (1, int64: its length).
 """
 
 from __future__ import annotations
@@ -333,88 +337,6 @@ def generalised_force(tree_i: np.ndarray, tree_f: np.ndarray, root: int, pose: n
 # --- the per-step pass ----------------------------------------------------------------------------
 
 
-@_compiled
-def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f: np.ndarray,
-               nodes: np.ndarray, flags: np.ndarray, q: np.ndarray, v: np.ndarray,
-               row_in: np.ndarray, thrust: np.ndarray, pose: np.ndarray, rel: np.ndarray,
-               vel: np.ndarray, row_out: np.ndarray, wrench: np.ndarray, tau: np.ndarray) -> int:
-    """One step's loads: kinematics (unless ``flags[F_KINEMATICS_GIVEN]``), every strip row's
-    flow (and, unless ``flags[F_FLOW_ONLY]``, its α, table coefficients, increments, ground
-    effect and :func:`strip_row` load), the bodies' wrenches (thrust plus strips) and their
-    generalised force ``tau``. Returns the status bits :data:`NOT_FINITE` (a load or ``tau`` is
-    not finite) and :data:`BEYOND_QUASI_STEADY` (the ``|ω_y|c/2V`` of a row whose
-    ``R_QS_CHECK`` is set exceeds the limit)."""
-    root = flags[F_ROOT]
-    if not flags[F_KINEMATICS_GIVEN]:
-        kinematics(tree_i, tree_f, root, q, v, pose, rel, vel)
-    air, downwash, increments = flags[F_AIR] != 0, flags[F_DOWNWASH] != 0, flags[F_INCREMENTS] != 0
-    ground, passive, flow_only = flags[F_GROUND] != 0, flags[F_PASSIVE] != 0, flags[F_FLOW_ONLY] != 0
-    status = 0
-    wrench[:, :] = thrust
-    for r in range(row_i.shape[0]):
-        b = row_i[r, 0]
-        g = row_f[r]
-        V6 = vel[b]
-        p0, p1, p2 = g[R_P], g[R_P + 1], g[R_P + 2]
-        # velocity of the strip centre relative to the body's air: v_B + w_B × p_BS
-        s0 = V6[3] + V6[1] * p2 - V6[2] * p1
-        s1 = V6[4] + V6[2] * p0 - V6[0] * p2
-        s2 = V6[5] + V6[0] * p1 - V6[1] * p0
-        if air:
-            s0, s1, s2 = s0 - row_in[r, 0], s1 - row_in[r, 1], s2 - row_in[r, 2]
-        vx = s0 * g[R_X] + s1 * g[R_X + 1] + s2 * g[R_X + 2]
-        vz = s0 * g[R_Z] + s1 * g[R_Z + 1] + s2 * g[R_Z + 2]
-        wy = V6[0] * g[R_Y] + V6[1] * g[R_Y + 1] + V6[2] * g[R_Y + 2]
-        out = row_out[r]
-        out[0], out[1], out[2] = vx, vz, wy
-        if flow_only:
-            continue
-        alpha, V, ux, uz = strip_flow(vx, vz, row_in[r, 3], downwash)
-        x = (alpha + math.pi) * g[R_INV_STEP]
-        if not x >= 0.0:  # α is NaN: the state is not finite
-            status |= NOT_FINITE
-            out[3:8] = math.nan
-            continue
-        i = min(int(x), row_i[r, 2])
-        j = row_i[r, 1] + i
-        frac = x - i
-        weight = g[R_WEIGHT]
-        cL = (nodes[0, j] + nodes[3, j] * frac) * weight
-        cD = (nodes[1, j] + nodes[4, j] * frac) * weight
-        cM = (nodes[2, j] + nodes[5, j] * frac) * weight
-        if increments:
-            cL += row_in[r, 4]
-            cD += row_in[r, 5]
-            cM += row_in[r, 6]
-        if ground:
-            cD = cD - g[R_DRAG_INDUCED] * cL * cL
-            cL = cL * g[R_LIFT_FACTOR]
-        chord = g[R_CHORD]
-        fx, fz, my = strip_row(alpha, V, ux, uz, cL, cD, cM, wy, chord, g[R_DAMPING],
-                               g[R_IMPLICIT], passive)
-        out[3], out[4], out[5], out[6], out[7] = alpha, V, fx, fz, my
-        if g[R_QS_CHECK] != 0.0 and abs(wy) * chord > 2.0 * QUASI_STEADY_LIMIT * V:
-            status |= BEYOND_QUASI_STEADY
-        # the strip's force f = fx·x̂ + fz·ẑ at p, and its moment my·ŷ
-        f0 = fx * g[R_X] + fz * g[R_Z]
-        f1 = fx * g[R_X + 1] + fz * g[R_Z + 1]
-        f2 = fx * g[R_X + 2] + fz * g[R_Z + 2]
-        W = wrench[b]
-        W[0] += p1 * f2 - p2 * f1 + my * g[R_Y]
-        W[1] += p2 * f0 - p0 * f2 + my * g[R_Y + 1]
-        W[2] += p0 * f1 - p1 * f0 + my * g[R_Y + 2]
-        W[3] += f0
-        W[4] += f1
-        W[5] += f2
-    if flow_only:
-        return status
-    generalised_force(tree_i, tree_f, root, pose, rel, wrench, tau)
-    for k in range(tau.shape[0]):
-        if not math.isfinite(tau[k]):
-            status |= NOT_FINITE
-    return status
-
-
 HISTORY_ROWS = 4096  # the α history of the downwash keeps at most this many steps...
 HISTORY_KEEP = 2048  # ...then drops its oldest ones down to this many
 
@@ -458,6 +380,98 @@ def downwash_angles(row_out: np.ndarray, refs: np.ndarray, dw_i: np.ndarray, dw_
         eps[e] = dw_f[e, 0] + dw_f[e, 1] * past
     for r in range(dw_row.shape[0]):
         row_in[r, 3] = eps[dw_row[r]] if dw_row[r] >= 0 else 0.0
+
+
+@_compiled
+def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f: np.ndarray,
+               nodes: np.ndarray, flags: np.ndarray, q: np.ndarray, v: np.ndarray,
+               row_in: np.ndarray, thrust: np.ndarray, pose: np.ndarray, rel: np.ndarray,
+               vel: np.ndarray, row_out: np.ndarray, wrench: np.ndarray, tau: np.ndarray,
+               refs: np.ndarray, dw_i: np.ndarray, dw_f: np.ndarray, dw_row: np.ndarray,
+               t: float, hist_t: np.ndarray, hist_a: np.ndarray, hist_n: np.ndarray) -> int:
+    """One step's loads: kinematics (unless ``flags[F_KINEMATICS_GIVEN]``), every strip row's
+    flow (and, unless ``flags[F_FLOW_ONLY]``: with ``flags[F_DOWNWASH]`` the downwash angles at
+    time ``t`` into ``row_in[:, 3]`` by :func:`downwash_angles`, whose arguments ``refs`` …
+    ``hist_n`` are; then each row's α, table coefficients, increments, ground effect and
+    :func:`strip_row` load), the bodies' wrenches (thrust plus strips) and their generalised
+    force ``tau``. Returns the status bits :data:`NOT_FINITE` (a load or ``tau`` is
+    not finite) and :data:`BEYOND_QUASI_STEADY` (the ``|ω_y|c/2V`` of a row whose
+    ``R_QS_CHECK`` is set exceeds the limit)."""
+    root = flags[F_ROOT]
+    if not flags[F_KINEMATICS_GIVEN]:
+        kinematics(tree_i, tree_f, root, q, v, pose, rel, vel)
+    air, downwash, increments = flags[F_AIR] != 0, flags[F_DOWNWASH] != 0, flags[F_INCREMENTS] != 0
+    ground, passive, flow_only = flags[F_GROUND] != 0, flags[F_PASSIVE] != 0, flags[F_FLOW_ONLY] != 0
+    status = 0
+    wrench[:, :] = thrust
+    for r in range(row_i.shape[0]):
+        b = row_i[r, 0]
+        g = row_f[r]
+        V6 = vel[b]
+        p0, p1, p2 = g[R_P], g[R_P + 1], g[R_P + 2]
+        # velocity of the strip centre relative to the body's air: v_B + w_B × p_BS
+        s0 = V6[3] + V6[1] * p2 - V6[2] * p1
+        s1 = V6[4] + V6[2] * p0 - V6[0] * p2
+        s2 = V6[5] + V6[0] * p1 - V6[1] * p0
+        if air:
+            s0, s1, s2 = s0 - row_in[r, 0], s1 - row_in[r, 1], s2 - row_in[r, 2]
+        vx = s0 * g[R_X] + s1 * g[R_X + 1] + s2 * g[R_X + 2]
+        vz = s0 * g[R_Z] + s1 * g[R_Z + 1] + s2 * g[R_Z + 2]
+        wy = V6[0] * g[R_Y] + V6[1] * g[R_Y + 1] + V6[2] * g[R_Y + 2]
+        out = row_out[r]
+        out[0], out[1], out[2] = vx, vz, wy
+    if flow_only:
+        return status
+    if downwash:
+        downwash_angles(row_out, refs, dw_i, dw_f, dw_row, t, hist_t, hist_a, hist_n, row_in)
+    for r in range(row_i.shape[0]):
+        b = row_i[r, 0]
+        g = row_f[r]
+        out = row_out[r]
+        vx, vz, wy = out[0], out[1], out[2]
+        p0, p1, p2 = g[R_P], g[R_P + 1], g[R_P + 2]
+        alpha, V, ux, uz = strip_flow(vx, vz, row_in[r, 3], downwash)
+        x = (alpha + math.pi) * g[R_INV_STEP]
+        if not x >= 0.0:  # α is NaN: the state is not finite
+            status |= NOT_FINITE
+            out[3:8] = math.nan
+            continue
+        i = min(int(x), row_i[r, 2])
+        j = row_i[r, 1] + i
+        frac = x - i
+        weight = g[R_WEIGHT]
+        cL = (nodes[0, j] + nodes[3, j] * frac) * weight
+        cD = (nodes[1, j] + nodes[4, j] * frac) * weight
+        cM = (nodes[2, j] + nodes[5, j] * frac) * weight
+        if increments:
+            cL += row_in[r, 4]
+            cD += row_in[r, 5]
+            cM += row_in[r, 6]
+        if ground:
+            cD = cD - g[R_DRAG_INDUCED] * cL * cL
+            cL = cL * g[R_LIFT_FACTOR]
+        chord = g[R_CHORD]
+        fx, fz, my = strip_row(alpha, V, ux, uz, cL, cD, cM, wy, chord, g[R_DAMPING],
+                               g[R_IMPLICIT], passive)
+        out[3], out[4], out[5], out[6], out[7] = alpha, V, fx, fz, my
+        if g[R_QS_CHECK] != 0.0 and abs(wy) * chord > 2.0 * QUASI_STEADY_LIMIT * V:
+            status |= BEYOND_QUASI_STEADY
+        # the strip's force f = fx·x̂ + fz·ẑ at p, and its moment my·ŷ
+        f0 = fx * g[R_X] + fz * g[R_Z]
+        f1 = fx * g[R_X + 1] + fz * g[R_Z + 1]
+        f2 = fx * g[R_X + 2] + fz * g[R_Z + 2]
+        W = wrench[b]
+        W[0] += p1 * f2 - p2 * f1 + my * g[R_Y]
+        W[1] += p2 * f0 - p0 * f2 + my * g[R_Y + 1]
+        W[2] += p0 * f1 - p1 * f0 + my * g[R_Y + 2]
+        W[3] += f0
+        W[4] += f1
+        W[5] += f2
+    generalised_force(tree_i, tree_f, root, pose, rel, wrench, tau)
+    for k in range(tau.shape[0]):
+        if not math.isfinite(tau[k]):
+            status |= NOT_FINITE
+    return status
 
 
 @_compiled

@@ -600,10 +600,12 @@ class Simulation:
         self._pass_given = (*constants, self._flags_given)
         self._pass_flow = (*constants, self._flags_flow)
         self._pass_buffers = (self._row_in, self._thrust, self._pose, self._rel, self._vel,
-                              self._row_out, self._wrench, self._tau)
+                              self._row_out, self._wrench, self._tau, self._refs, self._dw_i,
+                              self._dw_f, self._dw_row)
+        self._pass_history = (self._hist_t, self._hist_a, self._hist_n)
         self._strip_pass = K.strip_pass
         self._has_wings = bool(self._bank.wings)
-        self._before_pass = bool(self._needs_air or self._ground_effect or self._downwash
+        self._before_pass = bool(self._needs_air or self._ground_effect
                                  or self._bank.has_controls)
         self._loaded = bool(self._bank.wings or self.thrusters)
         self._v_next: np.ndarray | None = None
@@ -837,9 +839,10 @@ class Simulation:
     def _compute_loads(self) -> None:
         """Every strip's load, α and airspeed, and the generalised force ``Σ Jᵀ·wrench`` of the
         strips and thrusters: one ``getPositions`` and one ``getVelocities`` (the divergence
-        check's, after a step) into one compiled pass (:func:`.kernel.strip_pass`). Wind,
-        propwash and ground effect need the strips' poses first, downwash and control
-        derivatives their α: those run the kinematics (and the flow) before the pass."""
+        check's, after a step) into one compiled pass (:func:`.kernel.strip_pass`, which also
+        turns the flow by the downwash and keeps its α history). Wind, propwash and ground
+        effect need the strips' poses first, control derivatives their α: those run the
+        kinematics (and the flow) before the pass."""
         if self._loads_valid:
             return
         if not self._loaded:
@@ -854,9 +857,11 @@ class Simulation:
             self._v_next = None
         if self._before_pass:
             self._prepare_pass(q, v)
-            status = self._strip_pass(*self._pass_given, q, v, *self._pass_buffers)
+            status = self._strip_pass(*self._pass_given, q, v, *self._pass_buffers, self.time_s,
+                                      *self._pass_history)
         else:
-            status = self._strip_pass(*self._pass_fast, q, v, *self._pass_buffers)
+            status = self._strip_pass(*self._pass_fast, q, v, *self._pass_buffers, self.time_s,
+                                      *self._pass_history)
         self._have_loads = self._has_wings
         self._generalised_force = self._tau
         if status:
@@ -875,8 +880,8 @@ class Simulation:
 
     def _prepare_pass(self, q: np.ndarray, v: np.ndarray) -> None:
         """The kinematics, then the per-row inputs that need them: the air at every strip
-        (wind, atmosphere, propwash), the ground-effect factors, the downwash angles and the
-        control-derivative increments (these two from a flow-only pass)."""
+        (wind, atmosphere, propwash), the ground-effect factors and the control-derivative
+        increments (at the α a flow-only pass and the downwash give)."""
         K = self._kernel
         K.kinematics(self._tree_i, self._tree_f, int(self._flags[K.F_ROOT]), q, v, self._pose,
                      self._rel, self._vel)
@@ -884,9 +889,10 @@ class Simulation:
             self._row_in[:, :3] = self._air_at_strips()
         if self._ground_effect:
             self._apply_ground_effect()
-        if not (self._downwash or self._bank.has_controls):
-            return
-        self._strip_pass(*self._pass_flow, q, v, *self._pass_buffers)
+        if not self._bank.has_controls:
+            return  # the pass turns the flow by the downwash itself
+        self._strip_pass(*self._pass_flow, q, v, *self._pass_buffers, self.time_s,
+                         *self._pass_history)
         vx = np.ascontiguousarray(self._row_out[:, 0])
         vz = np.ascontiguousarray(self._row_out[:, 1])
         if self._downwash:
