@@ -18,7 +18,8 @@ of ``--repeat`` runs is reported (other processes share the machine). Beside eac
 ``Simulation``, the aircraft's simulation as ``wingstudio simulate`` flies it
 (``wingstudio.flight.aircraft_simulation``: configured tables, downwash with its transport lag,
 AVL control derivatives) from the same start with the same inputs: its step, real-time factor,
-overhead ratio and ratio to the plain step.
+overhead ratio and ratio to the plain step. The flying wing's elevons are held beyond the flap
+derivatives' linear range, where its increments are evaluated (numpy) before every pass.
 """
 
 from __future__ import annotations
@@ -43,6 +44,9 @@ MODELS = {
     "sample plane": (ROOT / "sample_models" / "plane" / "plane.urdf", {}),
     "Plane.URDF": (ROOT / "tests" / "data" / "drake" / "Wingeron" / "Plane.URDF",
                    {"ElevatorJoint": 0.3, "Propellers": 300.0}),
+    # elevons at 0.3 rad, beyond the flap derivatives' linear range: the increments per step
+    "flying wing": (ROOT / "sample_models" / "flying_wing" / "flying_wing.urdf",
+                    {"left_elevon": 0.3, "right_elevon": 0.3, "pusher": 0.5}),
 }
 
 
@@ -122,10 +126,12 @@ def bench_model(label: str, path: Path, inputs: dict, seconds: float, repeat: in
         print(f"    bare DART step     {t_bare * 1e6:7.1f} µs   real-time factor "
               f"{sim.dt_s / t_bare:6.1f}×")
         print(f"    overhead ratio     {t_full / t_bare:7.2f}    (step with forces) / (bare step)")
+        per_step = "flap" if aircraft._increments_per_step else "no"
         print(f"    aircraft step      {t_aircraft * 1e6:7.1f} µs   real-time factor "
               f"{aircraft.dt_s / t_aircraft:6.1f}×   overhead ratio {t_aircraft / t_bare:.2f}, "
               f"{t_aircraft / t_full:.2f}× the plain step (aircraft_simulation: "
-              f"{len(aircraft.downwash)} downwash, {len(aircraft.controls)} control derivatives)")
+              f"{len(aircraft.downwash)} downwash, {len(aircraft.controls)} control derivatives, "
+              f"{per_step} increments per step)")
         print(f"    parts: loads {t_loads * 1e6:.1f} µs (getPositions, getVelocities and the "
               f"compiled pass over {len(sim.body_names)} bodies and {rows} rows, which alone takes "
               f"{t_pass * 1e6:.1f} µs), generalised force in and out {t_apply * 1e6:.1f} µs "

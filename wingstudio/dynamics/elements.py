@@ -423,6 +423,16 @@ class StripBank:
         if self._control_rows is not None:
             self._control_delta = np.asarray(u, float)[self._control_inputs]
 
+    def increments_depend_on_alpha(self) -> bool:
+        """Whether some derivative-model deflection exceeds
+        :data:`~wingstudio.aero.configuration.LINEAR_DEFLECTION_RAD`: up to it the increments
+        of :func:`~wingstudio.aero.configuration.control_surface_coefficients` are the
+        derivatives times δ, the same at every α (the flat-plate panel's weight is 0)."""
+        from wingstudio.aero.configuration import LINEAR_DEFLECTION_RAD
+
+        return self._control_rows is not None and bool(
+            np.any(np.abs(self._control_delta) > LINEAR_DEFLECTION_RAD))
+
     def update_geometry(self) -> None:
         """Recompute the strip centres and axes (after a deflection) into ``row_f``."""
         from . import kernel as K

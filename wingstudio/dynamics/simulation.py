@@ -605,8 +605,6 @@ class Simulation:
         self._pass_history = (self._hist_t, self._hist_a, self._hist_n)
         self._strip_pass = K.strip_pass
         self._has_wings = bool(self._bank.wings)
-        self._before_pass = bool(self._needs_air or self._ground_effect
-                                 or self._bank.has_controls)
         self._loaded = bool(self._bank.wings or self.thrusters)
         self._v_next: np.ndarray | None = None
         self._have_loads = False
@@ -735,7 +733,19 @@ class Simulation:
         if moved:
             self._bank.update_geometry()
         self._bank.set_deflections(u)
+        self._set_control_increments()
         self._prepare_constant_wrenches()
+
+    def _set_control_increments(self) -> None:
+        """The control-derivative increments: evaluated here once when no deflection is beyond
+        the derivatives' linear range (they do not depend on α there), else before every pass
+        (:meth:`_prepare_pass`, at each row's α)."""
+        bank = self._bank
+        self._increments_per_step = bank.increments_depend_on_alpha()
+        if bank.has_controls and not self._increments_per_step:
+            bank.control_increments(np.zeros(len(bank.body)), self._row_in[:, 4:7])
+        self._before_pass = bool(self._needs_air or self._ground_effect
+                                 or self._increments_per_step)
 
     def _prepare_constant_wrenches(self) -> None:
         """Thrust per body (``(m_B, f_B)``: moment about the body origin then force, body frame),
@@ -889,7 +899,7 @@ class Simulation:
             self._row_in[:, :3] = self._air_at_strips()
         if self._ground_effect:
             self._apply_ground_effect()
-        if not self._bank.has_controls:
+        if not self._increments_per_step:
             return  # the pass turns the flow by the downwash itself
         self._strip_pass(*self._pass_flow, q, v, *self._pass_buffers, self.time_s,
                          *self._pass_history)
