@@ -1,11 +1,16 @@
-"""Record the reference of tests/test_dyn_aircraft_pass.py: ``python -m
-tests.data.sim_reference.aircraft_2031b3c.record OUT.npz`` from the repository root (on main at
+"""Record the reference of tests/test_dyn_aircraft_pass.py with that test's own flight
+procedure: ``python tests/data/sim_reference/aircraft_2031b3c/record.py OUT.npz`` (on main at
 2031b3c it wrote trajectories.npz)."""
 
+import importlib.util
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from tests.test_dyn_aircraft_pass import AIRCRAFT, fly
-
-np.savez(sys.argv[1], **{key: fly(path)[0] for key, path in AIRCRAFT.items()})
+TEST = Path(__file__).resolve().parents[3] / "test_dyn_aircraft_pass.py"
+spec = importlib.util.spec_from_file_location("test_dyn_aircraft_pass", TEST)
+assert spec is not None and spec.loader is not None
+test = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(test)
+np.savez(sys.argv[1], **{key: test.fly(path)[0] for key, path in test.AIRCRAFT.items()})
