@@ -6,6 +6,7 @@ both were evaluated in Python/numpy per step (tests/data/sim_reference/aircraft_
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -16,20 +17,22 @@ from wingstudio.model import Document
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT / "tests/data/sim_reference/aircraft_2031b3c/trajectories.npz"
-AIRCRAFT = {
-    "drake": "tests/data/drake/Wingeron/Plane.URDF",
-    "plane": "sample_models/plane/plane.urdf",
-    "glider": "sample_models/glider/glider.urdf",
-    "flying_wing": "sample_models/flying_wing/flying_wing.urdf",
+DRAKE = "tests/data/drake/Wingeron/Plane.URDF"
+AIRCRAFT: dict[str, tuple[str, dict[str, Any]]] = {
+    "drake": (DRAKE, {}),
+    "plane": ("sample_models/plane/plane.urdf", {}),
+    "glider": ("sample_models/glider/glider.urdf", {}),
+    "flying_wing": ("sample_models/flying_wing/flying_wing.urdf", {}),
+    "drake_wind": (DRAKE, {"wind_W_mps": (3.0, -2.0, 1.0)}),  # a steady wind, 3-D
 }
 
 
-def fly(path: str, steps: int = 600) -> tuple[np.ndarray, Simulation]:
+def fly(path: str, options: dict[str, Any], steps: int = 600) -> tuple[np.ndarray, Simulation]:
     """The state every 100 steps of ``steps`` at 1 kHz from level flight at 12 m/s, the inputs
     drawn anew every 50 steps uniformly within the middle 60 % of their limits (up to ±0.39 rad
     of deflection on the plane: the linear, blended and flat-plate ranges of the control
-    increments)."""
-    sim = aircraft_simulation(Document.load(ROOT / path))
+    increments); ``options`` go to ``aircraft_simulation``."""
+    sim = aircraft_simulation(Document.load(ROOT / path), **options)
     sim.reset(sim.initial_state(speed_mps=12.0))
     lo, hi = sim.input_limits()
     rng = np.random.default_rng(1)
@@ -47,7 +50,7 @@ def fly(path: str, steps: int = 600) -> tuple[np.ndarray, Simulation]:
 
 @pytest.mark.parametrize("key", sorted(AIRCRAFT))
 def test_aircraft_trajectory_matches_the_python_evaluation(key: str) -> None:
-    states, sim = fly(AIRCRAFT[key])
+    states, sim = fly(*AIRCRAFT[key])
     # the downwash on the tailed aircraft, the flap increments on the flying wing's elevons
     assert sim.downwash if key != "flying_wing" else sim._bank.has_controls
     reference = np.load(REFERENCE)[key]

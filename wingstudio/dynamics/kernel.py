@@ -83,7 +83,8 @@ ROW_F_COLUMNS = 20
 # flags of strip_pass
 F_ROOT, F_PASSIVE, F_AIR, F_DOWNWASH, F_INCREMENTS, F_GROUND, F_KINEMATICS_GIVEN, F_FLOW_ONLY = \
     range(8)
-FLAG_COUNT = 8
+F_WIND = 8  # the steady wind wind_W (world) moves the air at every strip
+FLAG_COUNT = 9
 
 # bits of strip_pass's status
 NOT_FINITE, BEYOND_QUASI_STEADY = 1, 2
@@ -388,20 +389,23 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
                row_in: np.ndarray, thrust: np.ndarray, pose: np.ndarray, rel: np.ndarray,
                vel: np.ndarray, row_out: np.ndarray, wrench: np.ndarray, tau: np.ndarray,
                refs: np.ndarray, dw_i: np.ndarray, dw_f: np.ndarray, dw_row: np.ndarray,
-               t: float, hist_t: np.ndarray, hist_a: np.ndarray, hist_n: np.ndarray) -> int:
+               wind_W: np.ndarray, t: float, hist_t: np.ndarray, hist_a: np.ndarray,
+               hist_n: np.ndarray) -> int:
     """One step's loads: kinematics (unless ``flags[F_KINEMATICS_GIVEN]``), every strip row's
     flow (and, unless ``flags[F_FLOW_ONLY]``: with ``flags[F_DOWNWASH]`` the downwash angles at
     time ``t`` into ``row_in[:, 3]`` by :func:`downwash_angles`, whose arguments ``refs`` …
     ``hist_n`` are; then each row's α, table coefficients, increments, ground effect and
     :func:`strip_row` load), the bodies' wrenches (thrust plus strips) and their generalised
-    force ``tau``. Returns the status bits :data:`NOT_FINITE` (a load or ``tau`` is
-    not finite) and :data:`BEYOND_QUASI_STEADY` (the ``|ω_y|c/2V`` of a row whose
-    ``R_QS_CHECK`` is set exceeds the limit)."""
+    force ``tau``. The air at a row is, in its body frame, ``row_in[:, 0:3]`` with
+    ``flags[F_AIR]`` and ``R_WBᵀ·wind_W`` with ``flags[F_WIND]``. Returns the status bits
+    :data:`NOT_FINITE` (a load or ``tau`` is not finite) and :data:`BEYOND_QUASI_STEADY` (the
+    ``|ω_y|c/2V`` of a row whose ``R_QS_CHECK`` is set exceeds the limit)."""
     root = flags[F_ROOT]
     if not flags[F_KINEMATICS_GIVEN]:
         kinematics(tree_i, tree_f, root, q, v, pose, rel, vel)
     air, downwash, increments = flags[F_AIR] != 0, flags[F_DOWNWASH] != 0, flags[F_INCREMENTS] != 0
     ground, passive, flow_only = flags[F_GROUND] != 0, flags[F_PASSIVE] != 0, flags[F_FLOW_ONLY] != 0
+    wind = flags[F_WIND] != 0
     status = 0
     wrench[:, :] = thrust
     for r in range(row_i.shape[0]):
@@ -415,6 +419,9 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
         s2 = V6[5] + V6[0] * p1 - V6[1] * p0
         if air:
             s0, s1, s2 = s0 - row_in[r, 0], s1 - row_in[r, 1], s2 - row_in[r, 2]
+        if wind:
+            a0, a1, a2 = _mat_t_vec(pose[b], wind_W[0], wind_W[1], wind_W[2])
+            s0, s1, s2 = s0 - a0, s1 - a1, s2 - a2
         vx = s0 * g[R_X] + s1 * g[R_X + 1] + s2 * g[R_X + 2]
         vz = s0 * g[R_Z] + s1 * g[R_Z + 1] + s2 * g[R_Z + 2]
         wy = V6[0] * g[R_Y] + V6[1] * g[R_Y + 1] + V6[2] * g[R_Y + 2]

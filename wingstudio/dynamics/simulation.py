@@ -352,6 +352,9 @@ class Simulation:
         self._inv_limit2 = 1.0 / limit2
         self._loads_valid = False
         self._needs_air = bool(self._has_wind or atmosphere is not None or propwash)
+        # the air at the strips filled in before every pass: a field or a slipstream (a steady
+        # wind alone, the pass takes from wind_W_mps itself)
+        self._air_per_step = bool(atmosphere is not None or propwash)
         for wanted, module in ((ground, "atmosphere"), (propwash, "propwash")):
             if wanted and importlib.util.find_spec(f"{__package__}.{module}") is None:
                 raise SimulationError(f"{'ground effect' if module == 'atmosphere' else module} "
@@ -583,7 +586,8 @@ class Simulation:
         flags = np.zeros(K.FLAG_COUNT, dtype=np.int64)
         flags[K.F_ROOT] = self._tree_i[0, 1]
         flags[K.F_PASSIVE] = self._passive
-        flags[K.F_AIR] = self._needs_air
+        flags[K.F_AIR] = self._air_per_step
+        flags[K.F_WIND] = self._has_wind and not self._air_per_step
         flags[K.F_DOWNWASH] = bool(self._downwash)
         flags[K.F_INCREMENTS] = self._bank.has_controls
         flags[K.F_GROUND] = self._ground_effect
@@ -601,7 +605,7 @@ class Simulation:
         self._pass_flow = (*constants, self._flags_flow)
         self._pass_buffers = (self._row_in, self._thrust, self._pose, self._rel, self._vel,
                               self._row_out, self._wrench, self._tau, self._refs, self._dw_i,
-                              self._dw_f, self._dw_row)
+                              self._dw_f, self._dw_row, self.wind_W_mps)
         self._pass_history = (self._hist_t, self._hist_a, self._hist_n)
         self._strip_pass = K.strip_pass
         self._has_wings = bool(self._bank.wings)
@@ -744,7 +748,7 @@ class Simulation:
         self._increments_per_step = bank.increments_depend_on_alpha()
         if bank.has_controls and not self._increments_per_step:
             bank.control_increments(np.zeros(len(bank.body)), self._row_in[:, 4:7])
-        self._before_pass = bool(self._needs_air or self._ground_effect
+        self._before_pass = bool(self._air_per_step or self._ground_effect
                                  or self._increments_per_step)
 
     def _prepare_constant_wrenches(self) -> None:
@@ -889,13 +893,13 @@ class Simulation:
             self._warn_quasi_steady(load.q_hat)
 
     def _prepare_pass(self, q: np.ndarray, v: np.ndarray) -> None:
-        """The kinematics, then the per-row inputs that need them: the air at every strip
-        (wind, atmosphere, propwash), the ground-effect factors and the control-derivative
-        increments (at the α a flow-only pass and the downwash give)."""
+        """The kinematics, then the per-row inputs that need them: the air at every strip (an
+        atmosphere or propwash, the wind included), the ground-effect factors and the
+        control-derivative increments (at the α a flow-only pass and the downwash give)."""
         K = self._kernel
         K.kinematics(self._tree_i, self._tree_f, int(self._flags[K.F_ROOT]), q, v, self._pose,
                      self._rel, self._vel)
-        if self._needs_air:
+        if self._air_per_step:
             self._row_in[:, :3] = self._air_at_strips()
         if self._ground_effect:
             self._apply_ground_effect()

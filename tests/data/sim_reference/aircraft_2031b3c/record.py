@@ -13,4 +13,4 @@ spec = importlib.util.spec_from_file_location("test_dyn_aircraft_pass", TEST)
 assert spec is not None and spec.loader is not None
 test = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(test)
-np.savez(sys.argv[1], **{key: test.fly(path)[0] for key, path in test.AIRCRAFT.items()})
+np.savez(sys.argv[1], **{key: test.fly(*case)[0] for key, case in test.AIRCRAFT.items()})
