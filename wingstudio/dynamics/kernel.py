@@ -29,6 +29,10 @@ Layouts (all C-contiguous; body ``b`` is DART's body index, parents before child
 - ``row_out`` (rows × 8): ``vx, vz, ω_y`` (strip frame, air included, before downwash), α, V,
   ``fx, fz, my`` (strip frame, about the strip centre).
 - ``nodes`` (6 × nodes): every table's ``cL, cD, cM`` node values, then the steps to the next node.
+- downwash (:func:`downwash_angles`): ``refs`` each wing's reference row; ``dw_i`` (entries × 2,
+  int64) source and feeling wing, ``dw_f`` (entries × 3) ``eps0_rad, deps_dalpha, lag_m``,
+  ``dw_row`` (rows, int64) each row's entry or −1; the α history ``hist_t`` (steps),
+  ``hist_a`` (wings × steps), ``hist_n`` (1, int64: its length).
 """
 
 from __future__ import annotations
@@ -47,11 +51,14 @@ from .elements import QUASI_STEADY_LIMIT  # elements imports this module lazily:
 __all__ = [
     "FLAG_COUNT",
     "FREE",
+    "HISTORY_KEEP",
+    "HISTORY_ROWS",
     "PLANAR",
     "PRISMATIC",
     "REVOLUTE",
     "ROW_F_COLUMNS",
     "WELD",
+    "downwash_angles",
     "generalised_force",
     "kinematics",
     "strip_flow",
@@ -76,7 +83,8 @@ ROW_F_COLUMNS = 20
 # flags of strip_pass
 F_ROOT, F_PASSIVE, F_AIR, F_DOWNWASH, F_INCREMENTS, F_GROUND, F_KINEMATICS_GIVEN, F_FLOW_ONLY = \
     range(8)
-FLAG_COUNT = 8
+F_WIND = 8  # the steady wind wind_W (world) moves the air at every strip
+FLAG_COUNT = 9
 
 # bits of strip_pass's status
 NOT_FINITE, BEYOND_QUASI_STEADY = 1, 2
@@ -330,22 +338,74 @@ def generalised_force(tree_i: np.ndarray, tree_f: np.ndarray, root: int, pose: n
 # --- the per-step pass ----------------------------------------------------------------------------
 
 
+HISTORY_ROWS = 4096  # the α history of the downwash keeps at most this many steps...
+HISTORY_KEEP = 2048  # ...then drops its oldest ones down to this many
+
+
+@_compiled
+def downwash_angles(row_out: np.ndarray, refs: np.ndarray, dw_i: np.ndarray, dw_f: np.ndarray,
+                    dw_row: np.ndarray, t: float, hist_t: np.ndarray, hist_a: np.ndarray,
+                    hist_n: np.ndarray, row_in: np.ndarray) -> None:
+    """The downwash ε of every strip row into ``row_in[:, 3]`` (docs/aero-model.md: the one
+    copy of the simulator's downwash): ``ε = eps0 + deps_dalpha · α_source(t − lag/V)``, V the
+    feeling wing's airspeed at its reference row, ``α_source`` the source wing's geometric α at
+    its reference row (``refs``), now and linearly interpolated (``np.interp``, clamped to the
+    oldest step) in the history of earlier steps.
+
+    ``row_out[:, 0:2]``: each row's ``vx, vz`` (strip frame, a flow-only pass's). ``dw_i``
+    (entries × 2): source and feeling wing; ``dw_f`` (entries × 3): ``eps0_rad, deps_dalpha,
+    lag_m``; ``dw_row``: the entry of each row (−1: no downwash, ε = 0). The history — times
+    ``hist_t`` (:data:`HISTORY_ROWS` + 1), every wing's α ``hist_a`` (wings × the same) and its
+    length ``hist_n[0]`` — first drops the steps at or after ``t`` (a repeated or earlier
+    time), then takes this one."""
+    n = hist_n[0]
+    while n > 0 and hist_t[n - 1] >= t:
+        n -= 1
+    hist_t[n] = t
+    for k in range(refs.shape[0]):
+        hist_a[k, n] = math.atan2(-row_out[refs[k], 1], row_out[refs[k], 0])
+    n += 1
+    if n > HISTORY_ROWS:
+        drop = n - HISTORY_KEEP
+        hist_t[:HISTORY_KEEP] = hist_t[drop:n].copy()
+        hist_a[:, :HISTORY_KEEP] = hist_a[:, drop:n].copy()
+        n = HISTORY_KEEP
+    hist_n[0] = n
+    times = hist_t[:n]
+    eps = np.empty(dw_i.shape[0])
+    for e in range(dw_i.shape[0]):
+        source, k = dw_i[e, 0], dw_i[e, 1]
+        speed = math.hypot(row_out[refs[k], 0], row_out[refs[k], 1])
+        delay = dw_f[e, 2] / speed if speed > 0.0 else 0.0
+        past = np.interp(t - delay, times, hist_a[source, :n])
+        eps[e] = dw_f[e, 0] + dw_f[e, 1] * past
+    for r in range(dw_row.shape[0]):
+        row_in[r, 3] = eps[dw_row[r]] if dw_row[r] >= 0 else 0.0
+
+
 @_compiled
 def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f: np.ndarray,
                nodes: np.ndarray, flags: np.ndarray, q: np.ndarray, v: np.ndarray,
                row_in: np.ndarray, thrust: np.ndarray, pose: np.ndarray, rel: np.ndarray,
-               vel: np.ndarray, row_out: np.ndarray, wrench: np.ndarray, tau: np.ndarray) -> int:
+               vel: np.ndarray, row_out: np.ndarray, wrench: np.ndarray, tau: np.ndarray,
+               refs: np.ndarray, dw_i: np.ndarray, dw_f: np.ndarray, dw_row: np.ndarray,
+               wind_W: np.ndarray, t: float, hist_t: np.ndarray, hist_a: np.ndarray,
+               hist_n: np.ndarray) -> int:
     """One step's loads: kinematics (unless ``flags[F_KINEMATICS_GIVEN]``), every strip row's
-    flow (and, unless ``flags[F_FLOW_ONLY]``, its α, table coefficients, increments, ground
-    effect and :func:`strip_row` load), the bodies' wrenches (thrust plus strips) and their
-    generalised force ``tau``. Returns the status bits :data:`NOT_FINITE` (a load or ``tau`` is
-    not finite) and :data:`BEYOND_QUASI_STEADY` (the ``|ω_y|c/2V`` of a row whose
-    ``R_QS_CHECK`` is set exceeds the limit)."""
+    flow (and, unless ``flags[F_FLOW_ONLY]``: with ``flags[F_DOWNWASH]`` the downwash angles at
+    time ``t`` into ``row_in[:, 3]`` by :func:`downwash_angles`, whose arguments ``refs`` …
+    ``hist_n`` are; then each row's α, table coefficients, increments, ground effect and
+    :func:`strip_row` load), the bodies' wrenches (thrust plus strips) and their generalised
+    force ``tau``. The air at a row is, in its body frame, ``row_in[:, 0:3]`` with
+    ``flags[F_AIR]`` and ``R_WBᵀ·wind_W`` with ``flags[F_WIND]``. Returns the status bits
+    :data:`NOT_FINITE` (a load or ``tau`` is not finite) and :data:`BEYOND_QUASI_STEADY` (the
+    ``|ω_y|c/2V`` of a row whose ``R_QS_CHECK`` is set exceeds the limit)."""
     root = flags[F_ROOT]
     if not flags[F_KINEMATICS_GIVEN]:
         kinematics(tree_i, tree_f, root, q, v, pose, rel, vel)
     air, downwash, increments = flags[F_AIR] != 0, flags[F_DOWNWASH] != 0, flags[F_INCREMENTS] != 0
     ground, passive, flow_only = flags[F_GROUND] != 0, flags[F_PASSIVE] != 0, flags[F_FLOW_ONLY] != 0
+    wind = flags[F_WIND] != 0
     status = 0
     wrench[:, :] = thrust
     for r in range(row_i.shape[0]):
@@ -359,13 +419,24 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
         s2 = V6[5] + V6[0] * p1 - V6[1] * p0
         if air:
             s0, s1, s2 = s0 - row_in[r, 0], s1 - row_in[r, 1], s2 - row_in[r, 2]
+        if wind:
+            a0, a1, a2 = _mat_t_vec(pose[b], wind_W[0], wind_W[1], wind_W[2])
+            s0, s1, s2 = s0 - a0, s1 - a1, s2 - a2
         vx = s0 * g[R_X] + s1 * g[R_X + 1] + s2 * g[R_X + 2]
         vz = s0 * g[R_Z] + s1 * g[R_Z + 1] + s2 * g[R_Z + 2]
         wy = V6[0] * g[R_Y] + V6[1] * g[R_Y + 1] + V6[2] * g[R_Y + 2]
         out = row_out[r]
         out[0], out[1], out[2] = vx, vz, wy
-        if flow_only:
-            continue
+    if flow_only:
+        return status
+    if downwash:
+        downwash_angles(row_out, refs, dw_i, dw_f, dw_row, t, hist_t, hist_a, hist_n, row_in)
+    for r in range(row_i.shape[0]):
+        b = row_i[r, 0]
+        g = row_f[r]
+        out = row_out[r]
+        vx, vz, wy = out[0], out[1], out[2]
+        p0, p1, p2 = g[R_P], g[R_P + 1], g[R_P + 2]
         alpha, V, ux, uz = strip_flow(vx, vz, row_in[r, 3], downwash)
         x = (alpha + math.pi) * g[R_INV_STEP]
         if not x >= 0.0:  # α is NaN: the state is not finite
@@ -403,8 +474,6 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
         W[3] += f0
         W[4] += f1
         W[5] += f2
-    if flow_only:
-        return status
     generalised_force(tree_i, tree_f, root, pose, rel, wrench, tau)
     for k in range(tau.shape[0]):
         if not math.isfinite(tau[k]):

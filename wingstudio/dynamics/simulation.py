@@ -352,6 +352,9 @@ class Simulation:
         self._inv_limit2 = 1.0 / limit2
         self._loads_valid = False
         self._needs_air = bool(self._has_wind or atmosphere is not None or propwash)
+        # the air at the strips filled in before every pass: a field or a slipstream (a steady
+        # wind alone, the pass takes from wind_W_mps itself)
+        self._air_per_step = bool(atmosphere is not None or propwash)
         for wanted, module in ((ground, "atmosphere"), (propwash, "propwash")):
             if wanted and importlib.util.find_spec(f"{__package__}.{module}") is None:
                 raise SimulationError(f"{'ground effect' if module == 'atmosphere' else module} "
@@ -500,7 +503,10 @@ class Simulation:
     def _build_downwash(self, downwash: Mapping[str, Any]) -> None:
         """Rows of each downwash-feeling wing (and its panel) and the source wing's index."""
         names = [w.name for w in self.wings]
-        self._downwash = []
+        self._downwash: list[str] = []
+        entries_i: list[tuple[int, int]] = []
+        entries_f: list[tuple[float, float, float]] = []
+        self._dw_row = np.full(len(self._bank.body), -1, dtype=np.int64)
         for name, d in downwash.items():
             for label, target in (("surface", name), ("source", getattr(d, "source", None))):
                 if target not in names:
@@ -512,9 +518,18 @@ class Simulation:
             if panel is not None:
                 rows.append(np.arange(*self._bank.ranges[self._bank.wings.index(panel)]))
             rows.append(np.array([self._bank.refs[k]]))
-            self._downwash.append((np.concatenate(rows), names.index(d.source), k,
-                                   float(d.eps0_rad), float(d.deps_dalpha), float(d.lag_m)))
-        self._alpha_history: list[tuple[float, np.ndarray]] = []
+            self._dw_row[np.concatenate(rows)] = len(entries_i)
+            entries_i.append((names.index(d.source), k))
+            entries_f.append((float(d.eps0_rad), float(d.deps_dalpha), float(d.lag_m)))
+            self._downwash.append(name)
+        self._dw_i = np.array(entries_i, dtype=np.int64).reshape(-1, 2)
+        self._dw_f = np.array(entries_f, dtype=float).reshape(-1, 3)
+        self._refs = np.ascontiguousarray(self._bank.refs[:len(self.wings)], dtype=np.int64)
+        rows_history = self._kernel.HISTORY_ROWS + 1
+        # the α history of the downwash's transport lag (kernel.downwash_angles)
+        self._hist_t = np.zeros(rows_history)
+        self._hist_a = np.zeros((len(self.wings), rows_history))
+        self._hist_n = np.zeros(1, dtype=np.int64)
 
     def _build_tree(self) -> None:
         """The joint tree for :func:`.kernel.kinematics` (layout in :mod:`.kernel`), read from
@@ -571,7 +586,8 @@ class Simulation:
         flags = np.zeros(K.FLAG_COUNT, dtype=np.int64)
         flags[K.F_ROOT] = self._tree_i[0, 1]
         flags[K.F_PASSIVE] = self._passive
-        flags[K.F_AIR] = self._needs_air
+        flags[K.F_AIR] = self._air_per_step
+        flags[K.F_WIND] = self._has_wind and not self._air_per_step
         flags[K.F_DOWNWASH] = bool(self._downwash)
         flags[K.F_INCREMENTS] = self._bank.has_controls
         flags[K.F_GROUND] = self._ground_effect
@@ -588,35 +604,14 @@ class Simulation:
         self._pass_given = (*constants, self._flags_given)
         self._pass_flow = (*constants, self._flags_flow)
         self._pass_buffers = (self._row_in, self._thrust, self._pose, self._rel, self._vel,
-                              self._row_out, self._wrench, self._tau)
+                              self._row_out, self._wrench, self._tau, self._refs, self._dw_i,
+                              self._dw_f, self._dw_row, self.wind_W_mps)
+        self._pass_history = (self._hist_t, self._hist_a, self._hist_n)
         self._strip_pass = K.strip_pass
         self._has_wings = bool(self._bank.wings)
-        self._before_pass = bool(self._needs_air or self._ground_effect or self._downwash
-                                 or self._bank.has_controls)
         self._loaded = bool(self._bank.wings or self.thrusters)
         self._v_next: np.ndarray | None = None
         self._have_loads = False
-
-    def _downwash_angles(self, vx: np.ndarray, vz: np.ndarray) -> np.ndarray:
-        """ε per strip row: ``eps0 + deps_dalpha · α_source(t − lag/V)``, the source's α from
-        its reference row now and from the history of earlier steps (V: the feeling wing's)."""
-        refs = self._bank.refs[:len(self.wings)]
-        alpha = np.arctan2(-vz[refs], vx[refs])
-        speed = np.hypot(vx[refs], vz[refs])
-        t = self.time_s
-        history = self._alpha_history
-        while history and history[-1][0] >= t:
-            history.pop()
-        history.append((t, alpha))
-        if len(history) > 4096:
-            del history[:2048]
-        times = np.array([h[0] for h in history])
-        eps = np.zeros(len(self._bank.body))
-        for rows, source, k, eps0, slope, lag in self._downwash:
-            delay = lag / speed[k] if speed[k] > 0 else 0.0
-            past = np.interp(t - delay, times, np.array([h[1][source] for h in history]))
-            eps[rows] = eps0 + slope * past
-        return eps
 
     def _strip_poses_W(self) -> tuple[np.ndarray, np.ndarray]:
         """``(R_WB per row, p_W per row)`` of every strip row, from the kinematics of the
@@ -742,7 +737,19 @@ class Simulation:
         if moved:
             self._bank.update_geometry()
         self._bank.set_deflections(u)
+        self._set_control_increments()
         self._prepare_constant_wrenches()
+
+    def _set_control_increments(self) -> None:
+        """The control-derivative increments: evaluated here once when no deflection is beyond
+        the derivatives' linear range (they do not depend on α there), else before every pass
+        (:meth:`_prepare_pass`, at each row's α)."""
+        bank = self._bank
+        self._increments_per_step = bank.increments_depend_on_alpha()
+        if bank.has_controls and not self._increments_per_step:
+            bank.control_increments(np.zeros(len(bank.body)), self._row_in[:, 4:7])
+        self._before_pass = bool(self._air_per_step or self._ground_effect
+                                 or self._increments_per_step)
 
     def _prepare_constant_wrenches(self) -> None:
         """Thrust per body (``(m_B, f_B)``: moment about the body origin then force, body frame),
@@ -829,8 +836,8 @@ class Simulation:
         self._world.setTime(float(state.t_s))
         self._loads_valid = False
         self._v_next = None
-        if getattr(self, "_alpha_history", None) and not keep_history:
-            self._alpha_history.clear()
+        if hasattr(self, "_hist_n") and not keep_history:
+            self._hist_n[0] = 0
 
     def reset(self, state: State | None = None) -> None:
         """Start again from ``state`` (default: at rest at the origin, level), keeping the input;
@@ -846,9 +853,10 @@ class Simulation:
     def _compute_loads(self) -> None:
         """Every strip's load, α and airspeed, and the generalised force ``Σ Jᵀ·wrench`` of the
         strips and thrusters: one ``getPositions`` and one ``getVelocities`` (the divergence
-        check's, after a step) into one compiled pass (:func:`.kernel.strip_pass`). Wind,
-        propwash and ground effect need the strips' poses first, downwash and control
-        derivatives their α: those run the kinematics (and the flow) before the pass."""
+        check's, after a step) into one compiled pass (:func:`.kernel.strip_pass`, which also
+        turns the flow by the downwash and keeps its α history). Wind, propwash and ground
+        effect need the strips' poses first, control derivatives their α: those run the
+        kinematics (and the flow) before the pass."""
         if self._loads_valid:
             return
         if not self._loaded:
@@ -863,9 +871,11 @@ class Simulation:
             self._v_next = None
         if self._before_pass:
             self._prepare_pass(q, v)
-            status = self._strip_pass(*self._pass_given, q, v, *self._pass_buffers)
+            status = self._strip_pass(*self._pass_given, q, v, *self._pass_buffers, self.time_s,
+                                      *self._pass_history)
         else:
-            status = self._strip_pass(*self._pass_fast, q, v, *self._pass_buffers)
+            status = self._strip_pass(*self._pass_fast, q, v, *self._pass_buffers, self.time_s,
+                                      *self._pass_history)
         self._have_loads = self._has_wings
         self._generalised_force = self._tau
         if status:
@@ -883,23 +893,26 @@ class Simulation:
             self._warn_quasi_steady(load.q_hat)
 
     def _prepare_pass(self, q: np.ndarray, v: np.ndarray) -> None:
-        """The kinematics, then the per-row inputs that need them: the air at every strip
-        (wind, atmosphere, propwash), the ground-effect factors, the downwash angles and the
-        control-derivative increments (these two from a flow-only pass)."""
+        """The kinematics, then the per-row inputs that need them: the air at every strip (an
+        atmosphere or propwash, the wind included), the ground-effect factors and the
+        control-derivative increments (at the α a flow-only pass and the downwash give)."""
         K = self._kernel
         K.kinematics(self._tree_i, self._tree_f, int(self._flags[K.F_ROOT]), q, v, self._pose,
                      self._rel, self._vel)
-        if self._needs_air:
+        if self._air_per_step:
             self._row_in[:, :3] = self._air_at_strips()
         if self._ground_effect:
             self._apply_ground_effect()
-        if not (self._downwash or self._bank.has_controls):
-            return
-        self._strip_pass(*self._pass_flow, q, v, *self._pass_buffers)
+        if not self._increments_per_step:
+            return  # the pass turns the flow by the downwash itself
+        self._strip_pass(*self._pass_flow, q, v, *self._pass_buffers, self.time_s,
+                         *self._pass_history)
         vx = np.ascontiguousarray(self._row_out[:, 0])
         vz = np.ascontiguousarray(self._row_out[:, 1])
         if self._downwash:
-            self._row_in[:, 3] = self._downwash_angles(vx, vz)
+            K.downwash_angles(self._row_out, self._refs, self._dw_i, self._dw_f, self._dw_row,
+                              self.time_s, self._hist_t, self._hist_a, self._hist_n,
+                              self._row_in)
         if self._bank.has_controls:
             alpha = K.strip_flow_array(vx, vz, np.ascontiguousarray(self._row_in[:, 3]),
                                        bool(self._downwash))[0]

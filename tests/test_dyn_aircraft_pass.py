@@ -1,0 +1,59 @@
+"""The aircraft's simulation (``aircraft_simulation``: downwash with its transport lag, AVL
+control derivatives) flies the trajectories it flew before the downwash and the control
+increments moved into the compiled per-step pass: states recorded on main at 2031b3c, where
+both were evaluated in Python/numpy per step (tests/data/sim_reference/aircraft_2031b3c)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from wingstudio.dynamics import Simulation
+from wingstudio.flight import aircraft_simulation
+from wingstudio.model import Document
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = ROOT / "tests/data/sim_reference/aircraft_2031b3c/trajectories.npz"
+DRAKE = "tests/data/drake/Wingeron/Plane.URDF"
+AIRCRAFT: dict[str, tuple[str, dict[str, Any]]] = {
+    "drake": (DRAKE, {}),
+    "plane": ("sample_models/plane/plane.urdf", {}),
+    "glider": ("sample_models/glider/glider.urdf", {}),
+    "flying_wing": ("sample_models/flying_wing/flying_wing.urdf", {}),
+    "drake_wind": (DRAKE, {"wind_W_mps": (3.0, -2.0, 1.0)}),  # a steady wind, 3-D
+}
+
+
+def fly(path: str, options: dict[str, Any], steps: int = 600) -> tuple[np.ndarray, Simulation]:
+    """The state every 100 steps of ``steps`` at 1 kHz from level flight at 12 m/s, the inputs
+    drawn anew every 50 steps uniformly within the middle 60 % of their limits (up to ±0.39 rad
+    of deflection on the plane: the linear, blended and flat-plate ranges of the control
+    increments); ``options`` go to ``aircraft_simulation``."""
+    sim = aircraft_simulation(Document.load(ROOT / path), **options)
+    sim.reset(sim.initial_state(speed_mps=12.0))
+    lo, hi = sim.input_limits()
+    rng = np.random.default_rng(1)
+    states = []
+    for i in range(steps):
+        u = None
+        if len(sim.input) and i % 50 == 0:
+            u = lo + (hi - lo) * rng.uniform(0.2, 0.8, len(sim.input))
+            u = np.where(np.isfinite(u), u, 0.0)
+        sim.step(u)
+        if i % 100 == 99:
+            states.append(sim.state.vector().copy())
+    return np.array(states), sim
+
+
+@pytest.mark.parametrize("key", sorted(AIRCRAFT))
+def test_aircraft_trajectory_matches_the_python_evaluation(key: str) -> None:
+    states, sim = fly(*AIRCRAFT[key])
+    # the downwash on the tailed aircraft, the flap increments on the flying wing's elevons
+    assert sim.downwash if key != "flying_wing" else sim._bank.has_controls
+    reference = np.load(REFERENCE)[key]
+    assert states.shape == reference.shape
+    np.testing.assert_allclose(states, reference, rtol=0.0, atol=1e-9)
+    assert np.abs(states - states[0]).max() > 1e-3  # the inputs moved the aircraft
