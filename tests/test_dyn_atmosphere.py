@@ -191,3 +191,33 @@ def test_roll_gradient_is_the_spanwise_slope_of_w() -> None:
     w0, w1 = air.wind_W(0.3, np.array([p, p + left]))[:, 2]
     assert air.turbulence_roll_radps(0.3, p) == pytest.approx((w1 - w0) / 0.4, rel=1e-9)
     assert abs(air.turbulence_roll_radps(0.3, p)) > 0
+
+
+def test_reading_the_loads_between_steps_leaves_a_turbulent_flight_unchanged() -> None:
+    """The frozen field moves past at the airspeed of each step's own loads: a flight whose loads
+    are read between steps (as the studio and the recorders do) is the same flight to the bit,
+    and so is the same flight after a reset (the first step takes its own state's airspeed)."""
+    from pathlib import Path
+
+    from wingstudio.dynamics import Simulation
+    from wingstudio.dynamics.atmosphere import atmosphere_of
+    from wingstudio.model import Document
+
+    doc = Document.load(Path(__file__).parents[1] / "sample_models" / "glider" / "glider.urdf")
+
+    def flown(read: bool, sim: Simulation | None = None) -> tuple[Simulation, np.ndarray]:
+        if sim is None:
+            sim = Simulation(doc, atmosphere=atmosphere_of(["2,3,0:0:1,0.1"], "severe", 7, 1.0))
+        sim.reset(sim.initial_state(speed_mps=7.5))
+        for _ in range(400):
+            if read:
+                sim.element_loads()
+                sim.wing_flow()
+            sim.step()
+        return sim, np.concatenate([sim.state.q, sim.state.v])
+
+    sim, plain = flown(read=False)
+    _, read = flown(read=True)
+    np.testing.assert_array_equal(read, plain)
+    _, again = flown(read=False, sim=sim)
+    np.testing.assert_array_equal(again, plain)

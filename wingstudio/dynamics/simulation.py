@@ -330,6 +330,7 @@ class Simulation:
                           if getattr(c, "kind", None) == "flap"}
         self._rho_kgpm3 = RHO_KG_M3
         self.atmosphere = atmosphere
+        self._field_speed_mps: float | None = None  # m/s the frozen turbulence field moves past
         self._ground_effect = ground
         self._ground_z_m = 0.0 if ground_z_m is None else float(ground_z_m)
         self._propwash = propwash
@@ -836,6 +837,7 @@ class Simulation:
         self._world.setTime(float(state.t_s))
         self._loads_valid = False
         self._v_next = None
+        self._field_speed_mps = None
         if hasattr(self, "_hist_n") and not keep_history:
             self._hist_n[0] = 0
 
@@ -881,6 +883,10 @@ class Simulation:
         if status:
             self._pass_status(status)
         self._loads_valid = True
+
+    def _fastest_wing_mps(self) -> float:
+        """The largest airspeed at a wing origin in the last loads (m/s); 0 without wings."""
+        return float(self.airspeed_mps.max()) if len(self.wings) else 0.0
 
     def _pass_status(self, status: int) -> None:
         """Act on the status bits of a pass: a load that is not finite stops the run, a wing
@@ -998,12 +1004,18 @@ class Simulation:
         if u is not None:
             self._apply_inputs(self._input_vector(u))
         if self.atmosphere is not None:
+            if self._field_speed_mps is None:  # the first step from a set state: its own airspeed
+                self._compute_loads()
+                self._field_speed_mps = self._fastest_wing_mps()
             root = self._bodies[0]
             self.atmosphere.advance(self.time_s, self.dt_s,
-                                    root.getWorldTransform().translation(),
-                                    float(self.airspeed_mps.max()) if len(self.wings) else 0.0)
+                                    root.getWorldTransform().translation(), self._field_speed_mps)
             self._loads_valid = False
         joint_forces = self._apply_loads()
+        if self.atmosphere is not None:
+            # the frozen field moves past at the airspeed of this step's own loads, so reading the
+            # loads between steps (element_loads, wing_flow) cannot change the next step
+            self._field_speed_mps = self._fastest_wing_mps()
         self._world.step(False)
         if joint_forces is not None:
             self._skel.setForces(joint_forces)
