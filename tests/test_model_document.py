@@ -280,3 +280,51 @@ def test_inertial_and_joint_edits_change_only_their_lines_and_are_validated() ->
         with pytest.raises(ModelError, match="fuselage|nosuch|elevator_joint"):
             bad()
     assert doc.to_string() == edited
+
+
+def test_joint_type_axis_and_limits_edits_rewrite_only_their_tags_and_refuse_bad_values() -> None:
+    """A joint's type, axis and limits are edits: each rewrites only its tag or attribute (the
+    axis as typed), reads back through the reader, and a refused value (zero or non-unit axis,
+    lower above upper, a negative effort, infinite limits, a limit on a continuous joint, an
+    unknown type) names the joint and leaves the text and the revision as they were."""
+    doc = Document.load(SAMPLE_GLIDER)
+    before = doc.to_string()
+    lines = before.splitlines()
+    at = next(i for i, line in enumerate(lines) if 'joint name="elevator_joint"' in line)
+    doc.update_joint("elevator_joint", axis=(0.6, 0.8, 0), lower=-0.5, effort=0.75)
+    assert _diff(before, doc.to_string()) == [
+        "-" + lines[at + 4],
+        "-" + lines[at + 5],
+        '+    <axis xyz="0.6 0.8 0"/>',
+        '+    <limit lower="-0.5" upper="0.8" effort="0.75" velocity="10"/>',
+    ]
+    again = Document.from_string(doc.to_string()).joint("elevator_joint")
+    assert (again.axis, again.lower, again.upper, again.effort, again.velocity) == (
+        (0.6, 0.8, 0.0), -0.5, 0.8, 0.75, 10.0)
+    assert not [p for p in Document.from_string(doc.to_string()).problems if "axis" in str(p)]
+    edited, revision = doc.to_string(), doc.revision
+    refused = {
+        "zero vector": dict(axis=(0, 0, 0)),
+        "unit vector .*0.7071068 0.7071068 0": dict(axis=(1, 1, 0)),
+        "lower 0.9 is above upper 0.8": dict(lower=0.9),
+        "effort must be ≥ 0": dict(effort=-1),
+        "upper must be finite": dict(upper=math.inf),
+        "velocity must be a number": dict(velocity="fast"),
+        "continuous joint has no lower/upper": dict(type="continuous", upper=1.0),
+        "type must be one of": dict(type="ball"),
+    }
+    for reason, changes in refused.items():
+        with pytest.raises(ModelError, match=f"joint 'elevator_joint'.*{reason}"):
+            doc.update_joint("elevator_joint", **changes)
+    assert doc.to_string() == edited and doc.revision == revision
+
+    doc.update_joint("elevator_joint", type="prismatic", lower=-0.01, upper=0.02)
+    assert _diff(edited, doc.to_string()) == [
+        "-" + lines[at],
+        '+  <joint name="elevator_joint" type="prismatic">',
+        '-    <limit lower="-0.5" upper="0.8" effort="0.75" velocity="10"/>',
+        '+    <limit lower="-0.01" upper="0.02" effort="0.75" velocity="10"/>',
+    ]
+    wing = doc.update_joint("wing_mount", type="revolute", axis=(0, 1, 0), lower=-0.1, upper=0.1)
+    assert (wing.type, wing.axis, wing.lower, wing.upper) == ("revolute", (0, 1, 0), -0.1, 0.1)
+    assert not [p for p in Document.from_string(doc.to_string()).check() if "wing_mount" in str(p)]

@@ -48,6 +48,9 @@ MAX_FILE_BYTES = 64 * 1024 * 1024
 MAX_ELEMENTS = 10_000
 """The most links, joints or force elements a model may have (each counted on its own)."""
 
+JOINT_EDIT_TYPES = ("revolute", "continuous", "prismatic", "fixed")
+"""The joint types an edit may give (those the simulation view takes)."""
+
 if TYPE_CHECKING:
     from .sim import SimModel
 
@@ -543,14 +546,48 @@ class Document:
         self._changed()
         return self.link(link)
 
-    def update_joint(self, name: str, origin: Origin) -> Joint:
-        """Move a joint: the pose of its frame in the parent link (the child moves with it)."""
+    def update_joint(self, name: str, origin: Origin | None = None, *, type: str | None = None,
+                     axis: Sequence[float] | None = None, lower: float | None = None,
+                     upper: float | None = None, effort: float | None = None,
+                     velocity: float | None = None) -> Joint:
+        """Change a joint: ``origin`` (the pose of its frame in the parent link; the child moves
+        with it), ``type`` (one of :data:`JOINT_EDIT_TYPES`), ``axis`` (in the joint frame: a
+        unit vector, written as given; a non-unit one is refused with its normalised value as a
+        hint), and its ``<limit>``: ``lower`` ≤ ``upper`` (rad, or m for a prismatic joint;
+        finite; a continuous or fixed joint has none), ``effort`` (N·m or N) and ``velocity``
+        (rad/s or m/s), finite and ≥ 0. What is not given is kept; only the edited tags and
+        attributes are rewritten; a refused edit changes nothing."""
         where = f"{self.file}: joint {name!r}"
-        node = next((el for el in reader.children(self.root, "joint") if el.get("name") == name), None)
-        if node is None:
-            self.joint(name)  # raises, listing the joints
-        self._validate_special("origin", origin, where, "joint", name)
-        self._write_origin(node, origin)
+        current = self.joint(name)  # raises, listing the joints
+        node = next(el for el in reader.children(self.root, "joint") if el.get("name") == name)
+        if origin is not None:
+            self._validate_special("origin", origin, where, "joint", name)
+        if type is not None and type not in JOINT_EDIT_TYPES:
+            raise ModelError(f"{where}: type must be one of {', '.join(JOINT_EDIT_TYPES)}, got {type!r}")
+        unit = None if axis is None else _unit_axis(axis, where)
+        limits = {key: _limit_number(value, key, where)
+                  for key, value in (("lower", lower), ("upper", upper), ("effort", effort),
+                                     ("velocity", velocity)) if value is not None}
+        jtype = type or current.type
+        if ("lower" in limits or "upper" in limits) and jtype in ("continuous", "fixed"):
+            raise ModelError(f"{where}: a {jtype} joint has no lower/upper limits")
+        for key in ("effort", "velocity"):
+            if limits.get(key, 0.0) < 0:
+                raise ModelError(f"{where}: <limit> {key} must be ≥ 0, got {limits[key]!r}")
+        low, high = limits.get("lower", current.lower), limits.get("upper", current.upper)
+        if low > high:
+            raise ModelError(f"{where}: <limit> lower {P.format_number(low)} is above upper "
+                             f"{P.format_number(high)}")
+        if origin is not None:
+            self._write_origin(node, origin)
+        if type is not None:
+            node.set("type", type)
+        if unit is not None:
+            self._ensure_child(node, "axis").set("xyz", _vec(unit))
+        if limits:
+            limit = self._ensure_child(node, "limit")
+            for key, value in limits.items():
+                limit.set(key, P.format_number(value))
         self._changed()
         return self.joint(name)
 
@@ -764,6 +801,34 @@ def _remove_indented(node: etree._Element) -> None:
 
 
 __all__ = ["Document", "ModelError", "PathRefused"]
+
+
+def _unit_axis(axis: Sequence[float], where: str) -> tuple[float, float, float]:
+    """``axis`` as three finite floats of unit length (within the reader's 1e-6), else refused
+    naming ``where`` (with the normalised axis to type instead)."""
+    try:
+        x, y, z = (float(a) for a in axis)
+    except (TypeError, ValueError) as exc:
+        raise ModelError(f"{where}: axis must be three numbers, got {axis!r}") from exc
+    if not all(math.isfinite(a) for a in (x, y, z)):
+        raise ModelError(f"{where}: axis must be finite, got {axis!r}")
+    n = math.sqrt(x * x + y * y + z * z)
+    if n < 1e-12:
+        raise ModelError(f"{where}: axis is the zero vector")
+    if abs(n - 1.0) > 1e-6:
+        hint = " ".join(f"{a / n:.7g}" for a in (x, y, z))
+        raise ModelError(f"{where}: axis must be a unit vector (|axis| = {n:.6g}); e.g. {hint}")
+    return (x, y, z)
+
+
+def _limit_number(value: Any, key: str, where: str) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ModelError(f"{where}: <limit> {key} must be a number, got {value!r}") from exc
+    if not math.isfinite(x):
+        raise ModelError(f"{where}: <limit> {key} must be finite, got {value!r}")
+    return x
 
 
 def _check_inertia(inertia: Sequence[float], where: str) -> None:
