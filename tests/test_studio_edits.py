@@ -456,3 +456,46 @@ def test_mass_and_inertia_from_the_meshes_reproduce_the_sample_generator(studio_
 
     with pytest.raises(ModelError, match="not a rigid body"):
         studio.session.doc.update_inertial("wing", inertia=(1.0, 0, 0, 1.0, 0, 3.0))
+
+
+def test_link_inspector_edits_the_joint_type_axis_and_limits_with_undo(studio_copy) -> None:
+    """The joint carrying a selected link shows its type, axis and limits as fields (units by
+    type); each entry is one undoable edit through ``Document.update_joint``; a refused one
+    (lower above upper, a non-unit axis) shows the model's reason naming the joint and leaves
+    the document; a type change rebuilds the fields (a continuous joint has no lower/upper, a
+    prismatic one's are in metres)."""
+    studio: Studio = studio_copy(SAMPLE_GLIDER)
+    original = studio.session.doc.to_string()
+    joint = studio.session.doc.joint("elevator_joint")
+    studio.select(Selection.link("elevator"))
+    inspector = studio.inspector
+    assert inspector.field_value("joint type") == "revolute"
+    assert inspector.field_value("joint axis") == "0 1 0"
+    assert inspector.field_value("joint upper (rad)") == format_number(joint.upper)
+
+    inspector.enter("joint lower (rad)", "-0.3")
+    inspector.enter("joint velocity (rad/s)", "6")
+    inspector.enter("joint axis", "0 -1 0")
+    edited = studio.session.doc.joint("elevator_joint")
+    assert (edited.lower, edited.velocity, edited.axis) == (-0.3, 6.0, (0.0, -1.0, 0.0))
+
+    revision = studio.session.doc.revision
+    inspector.enter("joint lower (rad)", "0.9")
+    assert "'elevator_joint'" in inspector.field_error("joint lower (rad)")
+    assert "above upper" in inspector.field_error("joint lower (rad)")
+    assert inspector.field_value("joint lower (rad)") == "-0.3"
+    inspector.enter("joint axis", "0 2 0")
+    assert "unit vector" in inspector.field_error("joint axis")
+    assert studio.session.doc.revision == revision
+
+    inspector.enter("joint type", "continuous")
+    assert studio.session.doc.joint("elevator_joint").type == "continuous"
+    assert "joint lower (rad)" not in inspector._fields and "joint effort (N·m)" in inspector._fields
+    inspector.enter("joint type", "prismatic")
+    assert inspector.field_value("joint upper (m)") == format_number(joint.upper)
+
+    for _ in range(5):
+        studio.session.undo()
+    assert studio.session.doc.to_string() == original
+    assert inspector.field_value("joint type") == "revolute"
+    assert inspector.field_value("joint lower (rad)") == format_number(joint.lower)

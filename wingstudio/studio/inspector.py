@@ -28,8 +28,9 @@ import viser
 from wingstudio.aero.airfoils import AirfoilError, read_dat
 from wingstudio.model import ModelError, classify_profile
 from wingstudio.model import params as P
+from wingstudio.model.document import JOINT_EDIT_TYPES
 from wingstudio.model.paths import resolve_reference
-from wingstudio.model.views import Collision, Geometry, Link, Origin, Wing
+from wingstudio.model.views import Collision, Geometry, Joint, Link, Origin, Wing
 
 from .debounce import Debouncer
 from .meshes import MeshLibrary, mesh_mass_properties
@@ -113,7 +114,7 @@ class Inspector:
         target = self.selection.resolve(self.session.doc) if self.selection else None
         if target is None:
             self.selection = None
-        layout = (self.selection, type(target), _none_pattern(target))
+        layout = (self.selection, type(target), _none_pattern(target), self._joint_type(target))
         if layout != self._layout:
             self._rebuild(target)
             self._layout = layout
@@ -122,6 +123,12 @@ class Inspector:
         for markdown, text in self._texts:
             if target is not None and markdown.content != text(target):
                 markdown.content = text(target)
+
+    def _joint_type(self, target: Any) -> str | None:
+        """The type of the joint carrying a selected link (its fields depend on it)."""
+        if not isinstance(target, Link):
+            return None
+        return next((j.type for j in self.session.doc.joints if j.child == target.name), None)
 
     def _rebuild(self, target: Any) -> None:
         for handle in self._handles:
@@ -197,6 +204,40 @@ class Inspector:
                                 lambda o: self._apply(f"move joint {joint_name}",
                                                       lambda doc: doc.update_joint(joint_name, o)),
                                 prefix="joint ")
+            self._joint_fields(joint)
+
+    def _joint_fields(self, joint: Joint) -> None:
+        """A joint's type, axis and limits (those its type has; the units a prismatic joint's
+        are in metres), each entry one undoable ``update_joint``."""
+        name = joint.name
+
+        def read(t: Any) -> Joint:
+            return self.session.doc.joint(name)
+
+        def edit(what: str, **changes: Any) -> None:
+            self._apply(f"edit joint {name} {what}",
+                        lambda doc: doc.update_joint(name, **changes))
+
+        types = JOINT_EDIT_TYPES if joint.type in JOINT_EDIT_TYPES else (*JOINT_EDIT_TYPES,
+                                                                          joint.type)
+        self._add("joint type", lambda t: read(t).type, lambda v, t: edit("type", type=str(v)),
+                  lambda label, v: self.gui.add_dropdown(label, types, initial_value=v))
+        if joint.type == "fixed":
+            return
+        self._vector("joint axis", lambda t: read(t).axis, lambda v, t: edit("axis", axis=v))
+        linear = joint.type == "prismatic"
+        units = {"lower": "m" if linear else "rad", "upper": "m" if linear else "rad",
+                 "effort": "N" if linear else "N·m", "velocity": "m/s" if linear else "rad/s"}
+        for key, unit in units.items():
+            if joint.type == "continuous" and key in ("lower", "upper"):
+                continue
+            self._limit_field(f"joint {key} ({unit})", key, read, edit)
+
+    def _limit_field(self, label: str, key: str, read: Callable[[Any], Joint],
+                     edit: Callable[..., None]) -> None:
+        """One ``<limit>`` attribute ``key`` of the joint ``read`` gives, as a number field."""
+        self._scalar(label, lambda t: float(getattr(read(t), key)),
+                     lambda v, t: edit(key, **{key: v}))
 
     def _collision_fields(self, c: Collision) -> None:
         link, index = c.link, c.index
