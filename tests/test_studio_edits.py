@@ -499,3 +499,46 @@ def test_link_inspector_edits_the_joint_type_axis_and_limits_with_undo(studio_co
     assert studio.session.doc.to_string() == original
     assert inspector.field_value("joint type") == "revolute"
     assert inspector.field_value("joint lower (rad)") == format_number(joint.lower)
+
+
+def test_the_model_tree_and_the_3d_selection_follow_each_other(studio_copy) -> None:
+    """The model tree lists each link nested along its joints (the root first), its visuals,
+    collisions and force elements, and the joints to its children; a click on a tree button
+    selects in 3-D (the element drawn in the selected colour, the inspector on it), a click in
+    3-D marks the item's buttons in the tree, and the tree follows an added collision and an
+    undo."""
+    studio: Studio = studio_copy(SAMPLE_GLIDER)
+    doc = studio.session.doc
+    tree = studio.tree
+    labels = tree.labels()
+    assert labels[0] == "select link fuselage"
+    assert "joint elevator_joint (revolute) → elevator" in labels
+    assert labels.index("joint elevator_joint (revolute) → elevator") < labels.index(
+        "select link elevator")
+    assert "force element wing_force (wing)" in labels and "collision elevator #0: box" in labels
+    expected = {"select link " + lk.name for lk in doc.links} | {
+        f"force element {fe.name} ({fe.kind})" for fe in doc.force_elements}
+    assert expected <= set(labels)
+    assert sum(len(lk.collisions) for lk in doc.links) == sum(
+        label.startswith("collision ") for label in labels)
+
+    tree.click("collision elevator #0: box")
+    assert studio.selection == Selection.collision("elevator", 0)
+    assert tuple(studio.view.node("/collision/elevator/0").color) == SELECTED_RGB
+    assert tree.selected_labels() == ["collision elevator #0: box"]
+    tree.click("joint elevator_joint (revolute) → elevator")
+    assert studio.selection == Selection.link("elevator")
+    assert studio.inspector.field_value("joint type") == "revolute"
+    assert sorted(tree.selected_labels()) == ["joint elevator_joint (revolute) → elevator",
+                                              "select link elevator"]
+
+    studio.view.on_select(Selection.force_element("wing_force"), None)   # a click in 3-D
+    assert tree.selected_labels() == ["force element wing_force (wing)"]
+    studio.deselect(None)
+    assert tree.selected_labels() == []
+
+    n = len(doc.link("fuselage").collisions)
+    studio.session.apply("add a box", lambda d: d.add_collision("fuselage", Geometry.box((0.1, 0.1, 0.1))))
+    assert f"collision fuselage #{n}: box" in tree.labels()
+    studio.session.undo()
+    assert f"collision fuselage #{n}: box" not in tree.labels()

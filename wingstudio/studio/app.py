@@ -47,6 +47,7 @@ from .scene import SceneView, collision_legend, framing
 from .selection import Selection, all_selections
 from .session import Change, EditSession
 from .study_panel import StudyPanel
+from .tree import ModelTree
 
 LEGEND = """**Convention** (Drake's wing frame):
 x forward (red), y left (green), z up (blue).
@@ -123,6 +124,8 @@ class Studio:
             self._model_md = gui.add_markdown(self._model_text())
             self._legend_md = gui.add_markdown(collision_legend(session.doc))
             self._build_edit_panel(gui)
+            self.tree = ModelTree(gui, self.select)
+            self.tree.update(session.doc)
             self.inspector = Inspector(gui, session, self.notify, self.select,
                                        meshes=self.view.meshes)
         with self.tab_aero:
@@ -263,6 +266,7 @@ class Studio:
             self.selection = selection
             self._tree.value = selection.key if selection is not None else NONE  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
             self.view.draw(self.session.doc, selection)
+            self.tree.show(selection)
             self.inspector.show(selection)
             self.gizmo.attach(None if self.placing else selection, self.view.X_WL)
             if selection is not None and selection.kind == "force_element":
@@ -478,6 +482,8 @@ class Studio:
         if self._tree.options != options:
             self._tree.options = options
         self._tree.value = self.selection.key if self.selection is not None else NONE  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+        self.tree.update(doc)
+        self.tree.show(self.selection)
         if not self.placing and not (change.merge_key or "").startswith("gizmo"):
             self.gizmo.attach(self.selection, self.view.X_WL)
         _set_content(self._model_md, self._model_text())
