@@ -124,10 +124,11 @@ class Studio:
             self._model_md = gui.add_markdown(self._model_text())
             self._legend_md = gui.add_markdown(collision_legend(session.doc))
             self._build_edit_panel(gui)
-            self.tree = ModelTree(gui, self.select)
-            self.tree.update(session.doc)
             self.inspector = Inspector(gui, session, self.notify, self.select,
                                        meshes=self.view.meshes)
+            # below the inspector: the selected item's fields stay on screen beside its plot
+            self.tree = ModelTree(gui, self.select)
+            self.tree.update(session.doc)
         with self.tab_aero:
             self.coefficients = CoefficientPanel(gui)
             gui.add_markdown(LEGEND)
