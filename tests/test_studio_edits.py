@@ -456,3 +456,89 @@ def test_mass_and_inertia_from_the_meshes_reproduce_the_sample_generator(studio_
 
     with pytest.raises(ModelError, match="not a rigid body"):
         studio.session.doc.update_inertial("wing", inertia=(1.0, 0, 0, 1.0, 0, 3.0))
+
+
+def test_link_inspector_edits_the_joint_type_axis_and_limits_with_undo(studio_copy) -> None:
+    """The joint carrying a selected link shows its type, axis and limits as fields (units by
+    type); each entry is one undoable edit through ``Document.update_joint``; a refused one
+    (lower above upper, a non-unit axis) shows the model's reason naming the joint and leaves
+    the document; a type change rebuilds the fields (a continuous joint has no lower/upper, a
+    prismatic one's are in metres)."""
+    studio: Studio = studio_copy(SAMPLE_GLIDER)
+    original = studio.session.doc.to_string()
+    joint = studio.session.doc.joint("elevator_joint")
+    studio.select(Selection.link("elevator"))
+    inspector = studio.inspector
+    assert inspector.field_value("joint type") == "revolute"
+    assert inspector.field_value("joint axis") == "0 1 0"
+    assert inspector.field_value("joint upper (rad)") == format_number(joint.upper)
+
+    inspector.enter("joint lower (rad)", "-0.3")
+    inspector.enter("joint velocity (rad/s)", "6")
+    inspector.enter("joint axis", "0 -1 0")
+    edited = studio.session.doc.joint("elevator_joint")
+    assert (edited.lower, edited.velocity, edited.axis) == (-0.3, 6.0, (0.0, -1.0, 0.0))
+
+    revision = studio.session.doc.revision
+    inspector.enter("joint lower (rad)", "0.9")
+    assert "'elevator_joint'" in inspector.field_error("joint lower (rad)")
+    assert "above upper" in inspector.field_error("joint lower (rad)")
+    assert inspector.field_value("joint lower (rad)") == "-0.3"
+    inspector.enter("joint axis", "0 2 0")
+    assert "unit vector" in inspector.field_error("joint axis")
+    assert studio.session.doc.revision == revision
+
+    inspector.enter("joint type", "continuous")
+    assert studio.session.doc.joint("elevator_joint").type == "continuous"
+    assert "joint lower (rad)" not in inspector._fields and "joint effort (N·m)" in inspector._fields
+    inspector.enter("joint type", "prismatic")
+    assert inspector.field_value("joint upper (m)") == format_number(joint.upper)
+
+    for _ in range(5):
+        studio.session.undo()
+    assert studio.session.doc.to_string() == original
+    assert inspector.field_value("joint type") == "revolute"
+    assert inspector.field_value("joint lower (rad)") == format_number(joint.lower)
+
+
+def test_the_model_tree_and_the_3d_selection_follow_each_other(studio_copy) -> None:
+    """The model tree lists each link nested along its joints (the root first), its visuals,
+    collisions and force elements, and the joints to its children; a click on a tree button
+    selects in 3-D (the element drawn in the selected colour, the inspector on it), a click in
+    3-D marks the item's buttons in the tree, and the tree follows an added collision and an
+    undo."""
+    studio: Studio = studio_copy(SAMPLE_GLIDER)
+    doc = studio.session.doc
+    tree = studio.tree
+    labels = tree.labels()
+    assert labels[0] == "select link fuselage"
+    assert "joint elevator_joint (revolute) → elevator" in labels
+    assert labels.index("joint elevator_joint (revolute) → elevator") < labels.index(
+        "select link elevator")
+    assert "force element wing_force (wing)" in labels and "collision elevator #0: box" in labels
+    expected = {"select link " + lk.name for lk in doc.links} | {
+        f"force element {fe.name} ({fe.kind})" for fe in doc.force_elements}
+    assert expected <= set(labels)
+    assert sum(len(lk.collisions) for lk in doc.links) == sum(
+        label.startswith("collision ") for label in labels)
+
+    tree.click("collision elevator #0: box")
+    assert studio.selection == Selection.collision("elevator", 0)
+    assert tuple(studio.view.node("/collision/elevator/0").color) == SELECTED_RGB
+    assert tree.selected_labels() == ["collision elevator #0: box"]
+    tree.click("joint elevator_joint (revolute) → elevator")
+    assert studio.selection == Selection.link("elevator")
+    assert studio.inspector.field_value("joint type") == "revolute"
+    assert sorted(tree.selected_labels()) == ["joint elevator_joint (revolute) → elevator",
+                                              "select link elevator"]
+
+    studio.view.on_select(Selection.force_element("wing_force"), None)   # a click in 3-D
+    assert tree.selected_labels() == ["force element wing_force (wing)"]
+    studio.deselect(None)
+    assert tree.selected_labels() == []
+
+    n = len(doc.link("fuselage").collisions)
+    studio.session.apply("add a box", lambda d: d.add_collision("fuselage", Geometry.box((0.1, 0.1, 0.1))))
+    assert f"collision fuselage #{n}: box" in tree.labels()
+    studio.session.undo()
+    assert f"collision fuselage #{n}: box" not in tree.labels()
