@@ -117,7 +117,9 @@ def test_glider_flies_three_seconds_arrows_move_and_height_falls(
     assert drawn[0].shape == (4, 2, 3), "lift and drag of the wing and of the elevator"
     lengths = [np.linalg.norm(a[:, 1] - a[:, 0], axis=1) for a in drawn]
     assert lengths[-1][0] > 1e-3, "the wing's lift arrow has a length"
-    assert np.abs(lengths[-1] - lengths[0]).max() > 1e-3, "the arrows changed during the flight"
+    # the level start sinks into the glide and the lift swings with it (a phugoid: the last frame
+    # can come back near the first, so any frame against the first)
+    assert np.abs(np.array(lengths) - lengths[0]).max() > 1e-3, "the arrows changed during the flight"
     assert np.abs(drawn[-1][:, 0] - drawn[0][:, 0]).max() > 1.0, "they moved with the glider"
     labels = [text for _, text in wire.updates("/live/labels/wing_force", "text")]
     assert len(set(labels)) >= 3 and labels[-1].startswith("wing_force: α")  # they follow the flight
