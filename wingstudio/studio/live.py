@@ -874,6 +874,14 @@ class LivePanel:
     def _draw_plots(self) -> None:
         table = self.telemetry.decimated()
         t = table[:, 0]
+        if len(t) > 1:
+            # the x range of each chart goes with its data: in Chromium viser 1.1.1's charts kept
+            # the x range of their first data (the first 0.01 s) once the compiled pass sped the
+            # run up, although every update reached the page (seen on the websocket)
+            x_range: dict[str, uplot.Scale] = {
+                "x": {"time": False, "range": (float(t[0]), float(t[-1]))}}
+            for handle in self._plots.values():
+                handle.scales = x_range
         self._plots["airspeed"].data = (t, table[:, 1])
         self._plots["height"].data = (t, table[:, 2])
         self._plots["pitch"].data = (t, table[:, 3])
