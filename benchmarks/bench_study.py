@@ -18,6 +18,7 @@ machine is shared.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
@@ -133,8 +134,12 @@ def task_gaps(finishes: list[tuple[float, dict]]) -> list[float]:
 
 
 def _rows(rows: list[dict]) -> dict:
+    """Rows by run without the bookkeeping columns; NaN (a metric with no value, e.g. the glide
+    ratio of a flight that climbed) as the text "nan", which compares equal (as in
+    tests/test_study.py)."""
     skip = {"worker", "elapsed_s", "cpu_s", "tables_reused", "tables_cached", "tables_built", "_now"}
-    return {r["run"]: {k: v for k, v in r.items() if k not in skip} for r in rows}
+    return {r["run"]: {k: "nan" if isinstance(v, float) and math.isnan(v) else v
+                       for k, v in r.items() if k not in skip} for r in rows}
 
 
 if __name__ == "__main__":
