@@ -3,11 +3,14 @@ here and run through optvl directly, thin-airfoil flap theory, and the geometry 
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import sys
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -25,8 +28,10 @@ from wingstudio.model import Document, SimBody, SimModel, SimWing
 from wingstudio.model.views import Origin, Wing
 
 
-def _hand_avl(text: str, alpha_deg: float, control: str | None = None) -> dict:
-    """Run a hand-written AVL file through optvl in this process (at α, δ = 0)."""
+@contextlib.contextmanager
+def _hand_solver(text: str) -> Iterator[Any]:
+    """optvl's solver on a hand-written AVL file, in this process (the file's folder kept off
+    ``sys.path`` while optvl loads, its documented folder-collision workaround)."""
     from optvl import OVLSolver
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -38,12 +43,18 @@ def _hand_avl(text: str, alpha_deg: float, control: str | None = None) -> dict:
             solver = OVLSolver(geo_file=str(path))
         finally:
             sys.path[:] = saved
+        yield solver
+        del solver
+
+
+def _hand_avl(text: str, alpha_deg: float, control: str | None = None) -> dict:
+    """Run a hand-written AVL file through optvl in this process (at α, δ = 0)."""
+    with _hand_solver(text) as solver:
         solver.set_variable("alpha", alpha_deg)
         solver.execute_run()
         out = {"CL": float(solver.get_total_forces()["CL"])}
         if control:
             out["dCL/dctl_per_deg"] = float(solver.get_control_stab_derivs()[f"dCL/d{control}"])
-        del solver
     return out
 
 
@@ -109,18 +120,8 @@ def test_plane_downwash_matches_the_interface_and_the_geometry(plane_config):
 def _half_lift_slope(text: str) -> float:
     """d(Σ c·c_l·width)/dα (m²/rad) of the strips at AVL Y < 0 (the aircraft's left, +y) of a
     hand-written AVL file, from α = 0 and 4°."""
-    from optvl import OVLSolver
-
     lift = []
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "hand.avl"
-        path.write_text(text)
-        saved = list(sys.path)
-        sys.path[:] = [p for p in saved if os.path.realpath(p or ".") != os.path.realpath(tmp)]
-        try:
-            solver = OVLSolver(geo_file=str(path))
-        finally:
-            sys.path[:] = saved
+    with _hand_solver(text) as solver:
         for alpha_deg in (0.0, 4.0):
             solver.set_variable("alpha", alpha_deg)
             solver.execute_run()
@@ -128,7 +129,6 @@ def _half_lift_slope(text: str) -> float:
             left = np.asarray(strips["Y LE"]) < 0
             lift.append(float(np.sum((np.asarray(strips["CL strip"]) * np.asarray(strips["chord"])
                                       * np.asarray(strips["width"]))[left])))
-        del solver
     return (lift[1] - lift[0]) / math.radians(4.0)
 
 
