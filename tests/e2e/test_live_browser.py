@@ -295,6 +295,20 @@ def pick(page, label: str, option: str) -> None:
     time.sleep(0.3)
 
 
+def fly_with_camera(page, wire: WireLog, camera: str, pause_s: float):
+    """Pick ``camera``, fly on to ``pause_s`` and return the run's CSV rows and the camera's last
+    (position, look-at), which looks at the root link's origin at that instant."""
+    pick(page, "camera", camera)
+    set_field(page, "pause at t (s, 0 = never)", f"{pause_s:g}")
+    page.get_by_role("button", name="Play").click()
+    page.get_by_text(f"Paused. t = {pause_s:.2f} s").wait_for(timeout=120_000)
+    page.wait_for_timeout(500)
+    rows = download_rows(page)
+    position, look_at = camera_messages(wire)
+    np.testing.assert_allclose(look_at, root_at(rows, pause_s), atol=0.01)
+    return rows, position, look_at
+
+
 def test_cameras_replay_and_zoom_to_fit_after_the_flight(browser, model_copy, start_server,
                                                         shot) -> None:
     """The side camera watches the glider from its right, the chase camera from behind; the
@@ -311,27 +325,13 @@ def test_cameras_replay_and_zoom_to_fit_after_the_flight(browser, model_copy, st
 
     set_field(page, "initial height (m)", "30")
     set_slider(page, "elevator_joint (deg)", "0")
-    pick(page, "camera", "side")
-    set_field(page, "pause at t (s, 0 = never)", "1")
-    page.get_by_role("button", name="Play").click()
-    page.get_by_text("Paused. t = 1.00 s").wait_for(timeout=120_000)
-    page.wait_for_timeout(500)
-    rows = download_rows(page)
-    position, look_at = camera_messages(wire)
-    np.testing.assert_allclose(look_at, root_at(rows, 1.0), atol=0.01)
+    rows, position, look_at = fly_with_camera(page, wire, "side", 1.0)
     offset = (position - look_at) / np.linalg.norm(position - look_at)
     np.testing.assert_allclose(offset, np.array([0.0, -1.0, 0.15]) / np.hypot(1.0, 0.15),
                                atol=1e-3)
     shot(page, "05-side-camera")
 
-    pick(page, "camera", "chase")
-    set_field(page, "pause at t (s, 0 = never)", "1.5")
-    page.get_by_role("button", name="Play").click()
-    page.get_by_text("Paused. t = 1.50 s").wait_for(timeout=120_000)
-    page.wait_for_timeout(500)
-    rows = download_rows(page)
-    position, look_at = camera_messages(wire)
-    np.testing.assert_allclose(look_at, root_at(rows, 1.5), atol=0.01)
+    rows, position, look_at = fly_with_camera(page, wire, "chase", 1.5)
     ahead = root_at(rows, 1.5) - root_at(rows, 1.4)
     assert (position - look_at)[:2] @ ahead[:2] < 0.0 and position[2] > look_at[2], "behind, above"
     shot(page, "06-chase-camera")
