@@ -12,18 +12,23 @@ flies the model like a user: initial height 100 m, elevator and throttle set on 
 
     PYTHONPATH=tests .venv/bin/python benchmarks/bench_live.py [MODEL] [--seconds 10]
 
-(``tests`` on the path for the end-to-end tests' browser helpers, which it shares.)
+(``tests`` on the path for the end-to-end tests' browser helpers, which it shares.) The machine
+line (cores, load average) is printed before and after the flight; ``--busy N`` runs N CPU-bound
+processes beside it for the whole run, to measure on a loaded machine (the target is stated at
+load 2 on 2 cores).
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import re
 import shutil
 import tempfile
 import time
 from pathlib import Path
 
+from benchlib import machine
 from e2e.conftest import CHROMIUM, CHROMIUM_ARGS, VIEWPORT, Server  # the e2e tests' helpers
 from e2e.pages import row_inputs, show_tab
 from e2e.viser_wire import WireLog
@@ -44,7 +49,27 @@ def main() -> None:
     parser.add_argument("model", nargs="?",
                         default=str(ROOT / "sample_models" / "plane" / "plane.urdf"))
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated time to fly")
+    parser.add_argument("--busy", type=int, default=0,
+                        help="CPU-bound processes to run beside the studio and the browser")
     args = parser.parse_args()
+    print(f"before: {machine()}")
+    busy = [multiprocessing.Process(target=_spin, daemon=True) for _ in range(args.busy)]
+    for process in busy:
+        process.start()
+    try:
+        run(args)
+    finally:
+        for process in busy:
+            process.terminate()
+
+
+def _spin() -> None:
+    """Keep one core busy (``--busy``)."""
+    while True:
+        pass
+
+
+def run(args: argparse.Namespace) -> None:
     model = Path(args.model)
     work = Path(tempfile.mkdtemp(prefix="bench-live-"))
     shutil.copytree(model.parent, work / model.parent.name)
@@ -79,6 +104,7 @@ def main() -> None:
             clock = [(sent, float(READOUT.search(text).group(1)))
                      for sent, text in wire.texts(READOUT, since)]
             clock = [(sent, t) for sent, t in clock if 0.0 < t < args.seconds - 1e-3]  # flying
+            after = machine()
             context.close()
     finally:
         server.stop()
@@ -91,6 +117,8 @@ def main() -> None:
           f"{span:.2f} s of server time (target ≥ 30)")
     print(f"simulated / wall time: {(t1 - t0) / (sent1 - sent0):.3f} ({t1 - t0:.2f} s simulated "
           f"in {sent1 - sent0:.2f} s, from the readouts the page received; target 1.00)")
+    print(f"after the flight ({args.busy} busy processes beside it): {after}")
+
 
 def model_root(model: Path) -> str:
     from wingstudio.model import Document
