@@ -368,6 +368,12 @@ def cmd_modes(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_new(args: argparse.Namespace) -> int:
+    from .model.cli import new_main
+
+    return new_main(args)
+
+
 def cmd_export_to(args: argparse.Namespace) -> int:
     from .export.cli import export_to_main
 
@@ -387,6 +393,7 @@ EXAMPLES = {
     "serve": "wingstudio serve sample_models/plane/plane.urdf --port 8080",
     "perch": "wingstudio perch tests/data/drake/Glider/GliderBalanced.urdf --out plan.csv --plot plan.png",
     "export-to": "wingstudio export-to mujoco sample_models/glider/glider.urdf -o glider-mujoco",
+    "new": "wingstudio new --from-mesh airframe.stl airframe_model --units mm",
 }
 INPUTS_NOTE = (
     "inputs: --input NAME=VALUE takes a name from the \"inputs\" table of `wingstudio info MODEL`\n"
@@ -483,6 +490,16 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("study", help="parameter sweeps and Monte Carlo on Ray: run, show, plot")
     add_study_arguments(sp)
     sp.set_defaults(fn=cmd_study)
+    help_ = "start a model from a mesh: its parts as links, boxes fitted, wings on the flat parts"
+    sp = sub.add_parser("new", help=help_, description=help_, epilog=_epilog("new"))
+    sp.add_argument("out_dir", metavar="OUT_DIR", help="the new model's folder (new or empty)")
+    sp.add_argument("--from-mesh", required=True, metavar="MESH", help="STL, OBJ, PLY or OFF")
+    sp.add_argument("--units", choices=("mm", "cm", "m", "in"), default=None,
+                    help="the mesh's unit (default: mm when it is over 5 units long, else m)")
+    sp.add_argument("--density", type=positive_float, default=None, metavar="KG_M3",
+                    help="of the solids, kg/m³ (default 35, expanded foam)")
+    sp.add_argument("--name", default=None, help="the model's name (default: the mesh's)")
+    sp.set_defaults(fn=cmd_new)
     sp = model_cmd("serve", "start the studio in the browser", cmd_serve, model_default=True)
     sp.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     sp.add_argument("--port", type=port_number, default=8080, help="TCP port (default 8080)")
@@ -510,7 +527,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {where}{exc}", file=sys.stderr)
         return 2
     except (ValueError, RuntimeError, OSError) as exc:  # the layers' errors: simulation, aero, files
-        where = str(getattr(args, "model", None) or getattr(args, "new", ""))
+        where = str(getattr(args, "model", None) or getattr(args, "new", "")
+                    or getattr(args, "from_mesh", ""))
         print(f"error: {where}: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -20,10 +20,11 @@ import numpy as np
 import trimesh
 
 from wingstudio.model import ModelError
+from wingstudio.model.solids import fit_box
 from wingstudio.model.views import Collision, Geometry, Link, Origin, Thrust, Wing
 
 from .kinematics import mirror_origin, tidy
-from .meshes import Hit, fit_box
+from .meshes import Hit
 from .selection import Selection
 from .session import EditSession
 

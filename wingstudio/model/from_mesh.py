@@ -1,0 +1,340 @@
+"""A new aircraft model from one mesh (an STL or OBJ of the whole airframe): links from its
+connected parts, a collision box fitted to each, inertials from the meshes at a density, and a
+wing proposed on each flat part.
+
+What is made, for the mesh's connected parts (``trimesh`` split):
+
+- Parts smaller than :data:`TINY_FRACTION` of the model's size (screws, pins, hinges) are merged
+  into the nearest larger part.
+- The root link ``body`` is the largest part that is not flat (a fuselage; when every part is
+  flat, as in a flying wing, the largest part). Every other part is a link of its own on a fixed
+  joint to ``body``: a designer edits, moves and boxes the parts of an airframe one by one (the
+  model tree lists them), and the part that is to be a control surface needs only its joint's
+  type changed; the simulation merges fixed joints into one rigid body, so this costs nothing in
+  flight.
+- A link's frame is at the centre of its part's bounds (axes parallel to the mesh's: the joint's
+  origin keeps the part where it was), and its part is written in that frame, in metres, as
+  ``meshes/LINK.stl`` (STL holds float32: a frame at the part's centre keeps its numbers short).
+- Each link gets a collision box fitted to its part (:func:`~wingstudio.model.solids.fit_box`)
+  and an inertial from its mesh as a closed solid of uniform density
+  (:func:`~wingstudio.model.solids.solid_mass_properties`).
+- A flat part (oriented bounding box thickness / chord < :data:`FLAT_RATIO`) whose thin direction
+  is within :data:`PLANE_TOLERANCE_DEG` of z gets a wing (``wing``, ``wing_2``, …: the wing frame's
+  axes are the link's); one whose thin direction is near y gets a fin (``fin``…: a wing rotated
+  90° about x, so its span is along z). The span is the part's extent along the wing frame's y,
+  the chord its mean chord (planform area / span: the extent along x for a rectangular plate),
+  the origin the quarter chord of the mid-span section (leading edge at the largest x). The
+  profile is a flat plate below 5 % thickness, else NACA 0006 below 7.5 %, else NACA 0009, with
+  :data:`STALL_ANGLE_DEG` and :data:`NOMINAL_SPEED_MPS`.
+
+A mesh file has no unit: a model whose largest extent is above :data:`MM_ABOVE` file units is
+taken to be in millimetres, else metres, unless the unit is given; the report says which.
+
+Example::
+
+    made = model_from_mesh("glider.stl", "glider_model")      # glider_model/glider.urdf
+    print("\\n".join(made.lines()))
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+import shutil
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import cast
+
+import numpy as np
+import trimesh
+from lxml import etree
+
+from . import params as P
+from .document import Document, ModelError
+from .solids import fit_box, float32_decimal, solid_mass_properties
+from .views import Geometry, Origin, Wing
+
+UNITS_M = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
+"""The units a mesh may be in, as metres per file unit."""
+
+MM_ABOVE = 5.0
+"""A mesh whose largest extent is above this many file units is taken to be in millimetres (an
+airframe over 5 m is rare; one of 5 mm does not fly)."""
+
+TINY_FRACTION = 0.05
+"""A part whose largest extent is below this fraction of the model's is merged into the nearest
+larger part."""
+
+FLAT_RATIO = 0.15
+"""A part is flat when its oriented bounding box's thickness / chord (smallest over middle
+extent) is below this."""
+
+PLANE_TOLERANCE_DEG = 20.0
+"""A flat part is a wing when its thin direction is within this of z, a fin when within it of y."""
+
+DENSITY_KG_M3 = 35.0
+"""The default density (kg/m³): expanded foam, as the sample models' wings."""
+
+STALL_ANGLE_DEG = 15.0
+"""The stall angle (deg) of a proposed wing: the sample models' flat-plate value."""
+
+NOMINAL_SPEED_MPS = 10.0
+"""The nominal speed (m/s) of a proposed wing, at which its tables are built: a small model's
+cruise."""
+
+MESH_SUFFIXES = (".stl", ".obj", ".ply", ".off")
+
+R_FIN = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+"""A fin's wing frame in its link: rotated 90° about x (``rpy_matrix((π/2, 0, 0))`` exactly)."""
+
+
+@dataclass
+class MadeModel:
+    """What :func:`model_from_mesh` wrote and proposed."""
+
+    urdf: Path
+    unit: str
+    unit_assumed: bool
+    largest_extent: float            # in file units
+    links: list[str] = field(default_factory=list)
+    boxes: int = 0
+    wings: list[str] = field(default_factory=list)
+    fins: list[str] = field(default_factory=list)
+    merged: int = 0
+
+    def summary(self) -> str:
+        """One line: ``3 links, 3 boxes, 2 wings (1 fin); units mm (assumed)``."""
+        surfaces = len(self.wings) + len(self.fins)
+        return (f"{_count(len(self.links), 'link')}, {_count(self.boxes, 'box', 'boxes')}, "
+                f"{_count(surfaces, 'wing')} ({_count(len(self.fins), 'fin')}); "
+                f"units {self.unit} ({'assumed' if self.unit_assumed else 'given'})")
+
+    def lines(self) -> list[str]:
+        """What was made, a line each (the CLI prints them)."""
+        how = (f"assumed: the largest extent is {self.largest_extent:.6g} file units, "
+               f"{'above' if self.unit == 'mm' else 'at most'} {MM_ABOVE:g}; give --units otherwise"
+               if self.unit_assumed else "as given")
+        out = [f"wrote {self.urdf}", f"units: {self.unit} ({how})",
+               f"links: {', '.join(self.links)} (fixed joints to {self.links[0]})",
+               f"collision boxes: {self.boxes}, one per link"]
+        if self.merged:
+            out.append(f"small parts merged into the nearest larger one: {self.merged}")
+        out.append(f"wings proposed on the flat parts: {', '.join(self.wings) or 'none'}")
+        out.append(f"fins proposed on the vertical flat parts: {', '.join(self.fins) or 'none'}")
+        return out
+
+
+@dataclass
+class _Part:
+    mesh_M: trimesh.Trimesh            # in the model frame M (the mesh's axes, metres)
+    flat: str | None = None             # "wing", "fin" or None
+    thickness_m: float = 0.0
+    name: str = ""
+
+
+def load_mesh(source: str | Path, data: bytes | None = None) -> trimesh.Trimesh:
+    """Read a mesh file (or ``data``, the bytes of a file named ``source``). Raises
+    ``ModelError`` naming the file when it is not a mesh or is empty."""
+    suffix = Path(source).suffix.lower()
+    if suffix not in MESH_SUFFIXES:
+        raise ModelError(f"{source}: not a mesh file; give one of {', '.join(MESH_SUFFIXES)}")
+    try:
+        if data is None:
+            data = Path(source).read_bytes()
+        loaded = trimesh.load(io.BytesIO(data), file_type=suffix[1:], force="mesh")
+    except OSError as err:
+        raise ModelError(f"{source}: cannot read: {err.strerror or err}") from None
+    except Exception as err:  # noqa: BLE001 - trimesh's parsers raise many kinds on a bad file
+        raise ModelError(f"{source}: not a readable {suffix[1:].upper()} mesh ({err})") from None
+    if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
+        raise ModelError(f"{source}: the file holds no triangles")
+    return loaded
+
+
+def model_from_mesh(mesh_path: str | Path, out_dir: str | Path, *, name: str | None = None,
+                    units: str | None = None, density_kg_m3: float = DENSITY_KG_M3,
+                    data: bytes | None = None) -> MadeModel:
+    """Write a new model folder ``out_dir`` (``NAME.urdf`` and ``meshes/``) from the mesh at
+    ``mesh_path`` (or ``data``, its bytes); see the module's docstring for what is made.
+    ``units`` is one of :data:`UNITS_M` (``None``: detected from the size). ``out_dir`` must be
+    new or empty. Raises ``ModelError`` naming the file and the part."""
+    source = str(mesh_path)
+    mesh = load_mesh(source, data)
+    if units is not None and units not in UNITS_M:
+        raise ModelError(f"--units {units!r}: use one of {', '.join(UNITS_M)}")
+    if not (math.isfinite(density_kg_m3) and density_kg_m3 > 0):
+        raise ModelError(f"--density {density_kg_m3!r}: must be positive and finite (kg/m³)")
+    largest = float(np.max(mesh.extents))
+    unit = units or ("mm" if largest > MM_ABOVE else "m")
+    mesh.apply_scale(UNITS_M[unit])  # type: ignore[no-untyped-call]  # trimesh's method carries no annotations
+    parts = _parts(mesh)
+    merged = len(mesh.split(only_watertight=False)) - len(parts)
+    stem = _safe_name(name or Path(source).stem)
+    folder = Path(out_dir)
+    if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+        raise ModelError(f"{folder}: exists and is not an empty folder; give a new one")
+    made = MadeModel(folder / f"{stem}.urdf", unit, units is None, largest, merged=merged)
+    created = not folder.exists()
+    try:
+        doc = _document(source, stem, parts, folder, density_kg_m3, made)
+        doc.save(made.urdf, backup=False)
+    except BaseException:   # nothing half-made is left behind
+        shutil.rmtree(folder if created else folder / "meshes", ignore_errors=True)
+        made.urdf.unlink(missing_ok=True)
+        raise
+    return made
+
+
+def _parts(mesh_M: trimesh.Trimesh) -> list[_Part]:
+    """The significant connected parts, small ones merged into the nearest; the root first."""
+    pieces = mesh_M.split(only_watertight=False) or [mesh_M]
+    size_m = float(np.max(mesh_M.extents))
+    big = [p for p in pieces if float(np.max(p.extents)) >= TINY_FRACTION * size_m]
+    small = [p for p in pieces if float(np.max(p.extents)) < TINY_FRACTION * size_m]
+    groups: list[list[trimesh.Trimesh]] = [[p] for p in big]
+    for piece in small:
+        nearest = min(range(len(big)), key=lambda i: _box_distance(big[i], piece.centroid))
+        groups[nearest].append(piece)
+    parts = [_Part(cast(trimesh.Trimesh, trimesh.util.concatenate(g)) if len(g) > 1 else g[0])
+             for g in groups]   # (concatenate is typed for scenes too)
+    for part in parts:
+        part.flat, part.thickness_m = _flatness(part.mesh_M)
+    parts.sort(key=lambda p: -_box_volume(p.mesh_M))
+    root = next((p for p in parts if p.flat is None), parts[0])
+    parts.remove(root)
+    return [root, *parts]
+
+
+def _flatness(mesh: trimesh.Trimesh) -> tuple[str | None, float]:
+    """``("wing" | "fin" | None, thickness m)`` from the part's oriented bounding box."""
+    to_box, extents = trimesh.bounds.oriented_bounds(mesh.vertices)  # type: ignore[no-untyped-call]  # trimesh's function carries no annotations
+    order = np.argsort(extents)
+    thickness, chord = float(extents[order[0]]), float(extents[order[1]])
+    if chord <= 0 or thickness / chord >= FLAT_RATIO:
+        return None, thickness
+    n_M = np.linalg.inv(to_box)[:3, order[0]]     # the box's thin axis, in the model frame
+    cos_tol = math.cos(math.radians(PLANE_TOLERANCE_DEG))
+    if abs(n_M[2]) >= cos_tol:
+        return "wing", thickness
+    if abs(n_M[1]) >= cos_tol:
+        return "fin", thickness
+    return None, thickness
+
+
+def _document(source: str, stem: str, parts: Sequence[_Part], folder: Path,
+              density_kg_m3: float, made: MadeModel) -> Document:
+    """Write the meshes and build the document (links, joints and inertials in XML, then
+    collisions and force elements through the document's edits)."""
+    (folder / "meshes").mkdir(parents=True, exist_ok=True)
+    counts: dict[str, int] = {}
+    robot = etree.Element("robot", name=stem)
+    robot.append(etree.Comment(
+        f" Made by wingstudio new (from a mesh) from {Path(source).name} (units {made.unit}); the "
+        "link frames are at their parts' centres, in the mesh's axes: x forward, y left, z up "))
+    placed: list[tuple[_Part, np.ndarray, trimesh.Trimesh]] = []
+    for i, part in enumerate(parts):
+        role = "body" if i == 0 else (part.flat or "part")
+        counts[role] = counts.get(role, 0) + 1
+        part.name = role if counts[role] == 1 else f"{role}_{counts[role]}"
+        p_MoLo = np.zeros(3) if i == 0 else np.asarray(float32_decimal(part.mesh_M.bounds.mean(axis=0)))
+        mesh_file = folder / "meshes" / f"{part.name}.stl"
+        shifted = part.mesh_M.copy()
+        shifted.apply_translation(-p_MoLo)
+        shifted.export(mesh_file)
+        mesh_L = load_mesh(mesh_file)              # float32, as every reader will see it
+        element = f"{source}: part '{part.name}' ({len(mesh_L.faces)} faces)"
+        mass_kg, p_LoCm_L, I_Cm = solid_mass_properties([(element, mesh_L)], density_kg_m3)
+        robot.append(_link_xml(part.name, mass_kg, p_LoCm_L, I_Cm))
+        placed.append((part, p_MoLo, mesh_L))
+    for part, p_MoLo, _ in placed[1:]:
+        joint = etree.SubElement(robot, "joint", name=f"{part.name}_mount", type="fixed")
+        etree.SubElement(joint, "origin", xyz=_vec(p_MoLo), rpy="0 0 0")
+        etree.SubElement(joint, "parent", link=parts[0].name)
+        etree.SubElement(joint, "child", link=part.name)
+    etree.indent(robot, space="  ")
+    text = etree.tostring(robot, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+    doc = Document.from_string(text.decode("utf-8"), base_dir=folder, path=made.urdf)
+    for part, _, mesh_L in placed:
+        origin, size = fit_box([mesh_L])
+        doc.add_collision(part.name, Geometry.box(size), origin)
+        made.links.append(part.name)
+        made.boxes += 1
+        if part.flat is not None:
+            wing = _wing(part, mesh_L)
+            doc.add_force_element(wing)
+            (made.wings if part.flat == "wing" else made.fins).append(wing.name)
+    return doc
+
+
+def _link_xml(name: str, mass_kg: float, p_LoCm_L: np.ndarray,
+              I_Cm: np.ndarray) -> etree._Element:
+    link = etree.Element("link", name=name)
+    inertial = etree.SubElement(link, "inertial")
+    etree.SubElement(inertial, "origin", xyz=_vec(p_LoCm_L), rpy="0 0 0")
+    etree.SubElement(inertial, "mass", value=P.format_number(mass_kg))
+    (ixx, ixy, ixz), (_, iyy, iyz), (_, _, izz) = I_Cm
+    etree.SubElement(inertial, "inertia", **{k: P.format_number(float(v)) for k, v in (
+        ("ixx", ixx), ("ixy", ixy), ("ixz", ixz), ("iyy", iyy), ("iyz", iyz), ("izz", izz))})
+    visual = etree.SubElement(link, "visual", name=name)
+    etree.SubElement(visual, "origin", xyz="0 0 0", rpy="0 0 0")
+    geometry = etree.SubElement(visual, "geometry")
+    etree.SubElement(geometry, "mesh", filename=f"meshes/{name}.stl")
+    return link
+
+
+def _wing(part: _Part, mesh_L: trimesh.Trimesh) -> Wing:
+    """The wing (or fin) proposed on a flat part, its frame W in the link frame L: span along
+    W's y, chord along x (leading edge at the largest x), origin at the quarter chord of the
+    mid-span section."""
+    R_LW = np.eye(3) if part.flat == "wing" else R_FIN
+    p_W = mesh_L.vertices @ R_LW                   # rows: R_LWᵀ p_L
+    span_m = float(np.ptp(p_W[:, 1]))
+    n_W = mesh_L.face_normals @ R_LW
+    planform_m2 = float(np.sum(mesh_L.area_faces * np.abs(n_W[:, 2]))) / 2.0  # top and bottom
+    chord_m = float(float32_decimal((planform_m2 / span_m, 0.0, 0.0))[0])
+    y_mid = float(p_W[:, 1].min() + span_m / 2)
+    x_le, x_te, z_mid = _section(mesh_L, R_LW, y_mid, p_W)
+    p_LoWo_W = np.array([x_le - (x_le - x_te) / 4.0, y_mid, z_mid])
+    thickness_ratio = part.thickness_m / chord_m
+    profile = ("flat plate" if thickness_ratio < 0.05
+               else "NACA 0006" if thickness_ratio < 0.075 else "NACA 0009")
+    return Wing(name=f"{part.name}_force", parent=part.name,
+                origin=Origin(float32_decimal(R_LW @ p_LoWo_W),
+                              (0.0, 0.0, 0.0) if part.flat == "wing" else (math.pi / 2, 0.0, 0.0)),
+                profile=profile, chord_m=chord_m, span_m=float(float32_decimal((span_m, 0, 0))[0]),
+                stall_angle_deg=STALL_ANGLE_DEG, nominal_speed_mps=NOMINAL_SPEED_MPS)
+
+
+def _section(mesh_L: trimesh.Trimesh, R_LW: np.ndarray, y_mid: float, p_W: np.ndarray
+             ) -> tuple[float, float, float]:
+    """Leading edge x, trailing edge x and middle z (wing frame axes) of the mid-span section;
+    of the whole part when the plane meets no face there."""
+    section = mesh_L.section(plane_origin=R_LW @ np.array([0.0, y_mid, 0.0]),
+                             plane_normal=R_LW[:, 1])
+    points = p_W if section is None else np.asarray(section.vertices) @ R_LW
+    return (float(points[:, 0].max()), float(points[:, 0].min()),
+            float((points[:, 2].max() + points[:, 2].min()) / 2))
+
+
+def _box_distance(mesh: trimesh.Trimesh, p: np.ndarray) -> float:
+    lo, hi = mesh.bounds
+    return float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - p, p - hi))))
+
+
+def _box_volume(mesh: trimesh.Trimesh) -> float:
+    return float(np.prod(mesh.extents))
+
+
+def _safe_name(text: str) -> str:
+    """A file and robot name: letters, digits, ``_`` and ``-`` only."""
+    return re.sub(r"[^A-Za-z0-9_-]+", "_", text).strip("_") or "model"
+
+
+def _vec(values: np.ndarray | Sequence[float]) -> str:
+    return " ".join(P.format_number(float(v) + 0.0) for v in values)
+
+
+def _count(n: int, what: str, plural: str | None = None) -> str:
+    return f"{n} {what if n == 1 else (plural or what + 's')}"

@@ -1,0 +1,74 @@
+"""Geometry of visual meshes that the model needs: a box fitted around them, and their mass
+properties as closed solids of uniform density. The studio (Fit box, Mass and inertia from the
+meshes) and the model built from a mesh (:mod:`wingstudio.model.from_mesh`) call these; nobody
+writes them again.
+
+Example::
+
+    origin, size = fit_box([mesh_L])                       # a collision box in the link frame
+    mass_kg, p_LoCm_L, I_Cm = solid_mass_properties([("wing", mesh_L)], 35.0)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import trimesh
+
+from .document import ModelError
+from .kinematics import parallel_axis
+from .views import Origin
+
+__all__ = ["fit_box", "float32_decimal", "solid_mass_properties"]
+
+
+def fit_box(meshes_L: Sequence[trimesh.Trimesh]) -> tuple[Origin, tuple[float, float, float]]:
+    """A box around meshes given in the link frame: its origin in the link and its size (m).
+
+    The box is aligned with the link axes unless an oriented bounding box is at least 20 % smaller
+    in volume, in which case that box (and its rotation) is used.
+    """
+    points = np.vstack([m.vertices for m in meshes_L])
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    aligned = Origin(float32_decimal((lo + hi) / 2))
+    aligned_size = float32_decimal(hi - lo)
+    to_origin, extents = trimesh.bounds.oriented_bounds(points)  # type: ignore[no-untyped-call]  # trimesh's function carries no annotations
+    if np.prod(extents) < 0.8 * np.prod(hi - lo):
+        X_LB = Origin.from_matrix(np.linalg.inv(to_origin))
+        return Origin(float32_decimal(X_LB.xyz), X_LB.rpy), float32_decimal(extents)
+    return aligned, aligned_size
+
+
+def float32_decimal(values: Sequence[float] | np.ndarray) -> tuple[float, float, float]:
+    """Mesh files hold float32 vertices: a size or centre taken from them is known to float32
+    precision, so it is kept as the shortest decimal of its float32 (0.055, not 0.05500000119)."""
+    x, y, z = (float(np.format_float_positional(np.float32(v), unique=True, trim="0"))
+               for v in values)
+    return (x, y, z)
+
+
+def solid_mass_properties(solids_L: Sequence[tuple[str, trimesh.Trimesh]], density_kg_m3: float
+                          ) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass (kg), centre of mass ``p_LoCm_L`` (m) and inertia about it in the link's axes
+    (kg·m², 3×3) of meshes given in the link frame L as closed solids of uniform density (as
+    sample_models/generate.py makes the samples' masses), the parts combined by the parallel-axis
+    theorem. Each mesh comes with the name of the element it is (``link 'wing' visual 0``), which
+    a ``ModelError`` names when that mesh is not a closed solid."""
+    if not (math.isfinite(density_kg_m3) and density_kg_m3 > 0):
+        raise ModelError(f"density must be positive and finite (kg/m³), got {density_kg_m3!r}")
+    parts = []
+    for element, mesh in solids_L:
+        if not mesh.is_volume:
+            raise ModelError(f"{element}: the mesh is not a closed solid: it has no volume")
+        solid = mesh.copy()
+        solid.density = density_kg_m3
+        parts.append((float(solid.mass), np.asarray(solid.center_mass, dtype=float),
+                      np.asarray(solid.moment_inertia, dtype=float)))
+    if not parts:
+        raise ModelError("no mesh to take a mass from")
+    mass_kg = float(sum(m for m, _, _ in parts))
+    p_LoCm_L = np.sum([m * p for m, p, _ in parts], axis=0) / mass_kg
+    I_Cm = np.sum([parallel_axis(I_part, m, p - p_LoCm_L) for m, p, I_part in parts], axis=0)
+    return mass_kg, p_LoCm_L, I_Cm
