@@ -169,8 +169,7 @@ def model_from_mesh(mesh_path: str | Path, out_dir: str | Path, *, name: str | N
     largest = float(np.max(mesh.extents))
     unit = units or ("mm" if largest > MM_ABOVE else "m")
     mesh.apply_scale(UNITS_M[unit])  # type: ignore[no-untyped-call]  # trimesh's method carries no annotations
-    parts = _parts(mesh)
-    merged = len(mesh.split(only_watertight=False)) - len(parts)
+    parts, merged = _parts(mesh)
     stem = _safe_name(name or Path(source).stem)
     folder = Path(out_dir)
     if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
@@ -187,9 +186,10 @@ def model_from_mesh(mesh_path: str | Path, out_dir: str | Path, *, name: str | N
     return made
 
 
-def _parts(mesh_M: trimesh.Trimesh) -> list[_Part]:
-    """The significant connected parts, small ones merged into the nearest; the root first."""
-    pieces = mesh_M.split(only_watertight=False) or [mesh_M]
+def _parts(mesh_M: trimesh.Trimesh) -> tuple[list[_Part], int]:
+    """The significant connected parts, small ones merged into the nearest (the root first), and
+    how many were merged. Holes are not repaired: an open part is refused for its mass."""
+    pieces = mesh_M.split(only_watertight=False, repair=False) or [mesh_M]
     size_m = float(np.max(mesh_M.extents))
     big = [p for p in pieces if float(np.max(p.extents)) >= TINY_FRACTION * size_m]
     small = [p for p in pieces if float(np.max(p.extents)) < TINY_FRACTION * size_m]
@@ -204,7 +204,7 @@ def _parts(mesh_M: trimesh.Trimesh) -> list[_Part]:
     parts.sort(key=lambda p: -_box_volume(p.mesh_M))
     root = next((p for p in parts if p.flat is None), parts[0])
     parts.remove(root)
-    return [root, *parts]
+    return [root, *parts], len(small)
 
 
 def _flatness(mesh: trimesh.Trimesh) -> tuple[str | None, float]:
