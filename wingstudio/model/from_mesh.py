@@ -170,7 +170,7 @@ def model_from_mesh(mesh_path: str | Path, out_dir: str | Path, *, name: str | N
     unit = units or ("mm" if largest > MM_ABOVE else "m")
     mesh.apply_scale(UNITS_M[unit])  # type: ignore[no-untyped-call]  # trimesh's method carries no annotations
     parts, merged = _parts(mesh)
-    stem = _safe_name(name or Path(source).stem)
+    stem = safe_name(name or Path(source).stem)
     folder = Path(out_dir)
     if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
         raise ModelError(f"{folder}: exists and is not an empty folder; give a new one")
@@ -327,7 +327,7 @@ def _box_volume(mesh: trimesh.Trimesh) -> float:
     return float(np.prod(mesh.extents))
 
 
-def _safe_name(text: str) -> str:
+def safe_name(text: str) -> str:
     """A file and robot name: letters, digits, ``_`` and ``-`` only."""
     return re.sub(r"[^A-Za-z0-9_-]+", "_", text).strip("_") or "model"
 

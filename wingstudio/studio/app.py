@@ -41,7 +41,7 @@ from .gizmo import SelectionGizmo
 from .inspector import Inspector
 from .live import DRAG_RGB, LIFT_RGB, SLIPSTREAM_RGB, THRUST_RGB, LivePanel
 from .meshes import MeshLibrary, pick_point
-from .opening import unpack_model
+from .opening import MODEL_SUFFIXES, new_from_mesh, unpack_model
 from .plan_panel import PlanPanel
 from .scene import SceneView, collision_legend, framing
 from .selection import Selection, all_selections
@@ -227,6 +227,7 @@ class Studio:
                  "its undo history",
         )
         open_model.on_upload(self._open_uploaded)
+        self._build_new_and_save_as(gui)
 
     def _build_start(self, gui: viser.GuiApi) -> None:
         """The bundled models by name, and a button that opens the chosen one."""
@@ -395,10 +396,19 @@ class Studio:
             self.notify("Refused", str(err), event.client)
 
     def _export(self, event: viser.GuiEvent) -> None:
-        name = Path(str(self._export_name.value).strip()).name
+        written = self._export_file(str(self._export_name.value), event.client)
+        if written is not None and event.client is not None:
+            target, data = written
+            event.client.send_file_download(target.name, data)
+
+    def _export_file(self, text: str, client: viser.ClientHandle | None
+                     ) -> tuple[Path, bytes] | None:
+        """Write the document as ``text`` (a file name) in the model's folder and show what
+        changed since it was opened; the file and its bytes, or None when refused."""
+        name = Path(text.strip()).name
         if not name:
-            self.notify("Export", "give a file name", event.client)
-            return
+            self.notify("Export", "give a file name", client)
+            return None
         with self.session.lock:
             doc = self.session.doc
             target = doc.base_dir / name
@@ -406,8 +416,8 @@ class Studio:
             try:
                 doc.save(target)
             except (ModelError, OSError) as err:
-                self.notify("Export failed", str(err), event.client)
-                return
+                self.notify("Export failed", str(err), client)
+                return None
             data = doc.to_bytes()
             self.inspector.keep_uploads()
             if doc.path is not None and target.resolve() == doc.path.resolve():
@@ -419,8 +429,7 @@ class Studio:
         summary = "\n".join(f"- {line}" for line in lines) or "- no changes"
         self._exported_revision = self.session.revision
         self._export_md.content = f"**Exported** `{target}`:\n\n{summary}"
-        if event.client is not None:
-            event.client.send_file_download(name, data)
+        return target, data
 
     def _open_uploaded(self, event: viser.GuiEvent) -> None:
         uploaded = event.target.value
@@ -431,6 +440,62 @@ class Studio:
             self.notify("Open refused", str(err), event.client)
             return
         self.notify("Opened", f"{uploaded.name} → {path}", event.client)
+
+    def _build_new_and_save_as(self, gui: viser.GuiApi) -> None:
+        """*New from mesh…* (an uploaded STL or OBJ becomes a new model folder beside this
+        model's, opened) and *Save as…* (the document written under a new file name in its
+        folder, which it is from then on)."""
+        new_model = gui.add_upload_button(
+            "New from mesh… (.stl/.obj)", mime_type=".stl,.STL,.obj,.OBJ",
+            hint="its parts become links with boxes and inertials, wings proposed on the flat "
+                 "parts; a new folder beside this model's; replaces the document and its history")
+        new_model.on_upload(self._new_from_mesh)
+        self._new_md = gui.add_markdown("")
+        self._save_as_name = gui.add_text("save as (file name)", _copy_name(self.session.doc))
+        gui.add_button("Save as…", hint="write the model under this name in its folder and go "
+                                        "on editing that file (the autosave follows)"
+                       ).on_click(self._save_as)
+
+    def _new_from_mesh(self, event: viser.GuiEvent) -> None:
+        uploaded = event.target.value
+        try:
+            made = new_from_mesh(uploaded.name, uploaded.content, self.session.doc.base_dir.parent)
+            self.open_model(made.urdf)
+        except (ModelError, OSError) as err:
+            self.notify("Open refused", str(err), event.client)
+            return
+        self._new_md.content = "**New from mesh**:\n\n" + "\n".join(f"- {line}" for line in made.lines())
+        self.notify("New from mesh", f"{uploaded.name} → {made.urdf}: {made.summary()}", event.client)
+
+    def save_as(self, text: str, client: viser.ClientHandle | None = None) -> Path | None:
+        """Export the document as ``text`` (a file name, ``.urdf`` added when it has no model
+        suffix) in its folder, then make that file the document's path and autosave."""
+        name = Path(text.strip()).name
+        if name and Path(name).suffix.lower() not in MODEL_SUFFIXES:
+            name += ".urdf"
+        with self.session.lock:
+            written = self._export_file(name, client)
+            if written is None:
+                return None
+            target = written[0]
+            doc = self.session.doc
+            if doc.path is None or target.resolve() != doc.path.resolve():
+                if self.autosave is not None:
+                    self.autosave.discard()          # its edits are in the new file
+                beside = Autosave.beside(target)
+                self.autosave = beside if os.access(target.parent, os.W_OK) else None
+                summary = self._export_md.content
+                self.session.save_as(target, self.autosave)
+                self._exported_revision = self.session.revision   # the summary still holds
+                self._export_md.content = summary
+                self.opened = Document.from_string(self.session.doc.to_string(),
+                                                   base_dir=target.parent, path=target)
+                self._export_name.value = target.name  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+        self.notify("Saved as", str(target), client)
+        return target
+
+    def _save_as(self, event: viser.GuiEvent) -> None:
+        self.save_as(str(self._save_as_name.value), event.client)
 
     def open_model(self, path: Path) -> None:
         """Replace the document by the model at ``path``: scene, panels and an empty history
@@ -451,6 +516,7 @@ class Studio:
             self.view.scale_m = None
             self.session.open(doc, autosave)
             self._export_name.value = path.name  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+            self._save_as_name.value = _copy_name(doc)  # type: ignore[misc]  # as above
             self._place_camera(self.view.scale_m or 1.0)
         self.frame_all()
 
@@ -655,6 +721,11 @@ def arrow_legend() -> str:
 def _count(n: int, what: str) -> str:
     """``1 joint``, ``2 joints``."""
     return f"{n} {what}{'' if n == 1 else 's'}"
+
+
+def _copy_name(doc: Document) -> str:
+    """The *Save as* field's first text: ``NAME-copy.urdf`` beside ``NAME.urdf``."""
+    return f"{doc.path.stem}-copy{doc.path.suffix}" if doc.path else "model.urdf"
 
 
 def _set_content(markdown: viser.GuiMarkdownHandle, content: str) -> None:

@@ -1,4 +1,5 @@
-"""Opening a model uploaded in the browser: a URDF file, or its folder as a ``.zip``.
+"""Opening a model uploaded in the browser: a URDF file, or its folder as a ``.zip``; or a new
+model made from an uploaded mesh (:func:`new_from_mesh`).
 
 The upload is unpacked into a new folder beside the current model's folder (``NAME``, or
 ``NAME-2``… when that exists), never over anything, and the one URDF in it is loaded. An archive
@@ -9,6 +10,7 @@ the model does not load.
 Example::
 
     path = unpack_model("Wingeron.zip", data, Path("/models"))   # /models/Wingeron/Plane.URDF
+    made = new_from_mesh("airframe.stl", data, Path("/models"))  # /models/airframe/airframe.urdf
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import zipfile
 from pathlib import Path, PurePosixPath
 
 from wingstudio.model import Document, ModelError
+from wingstudio.model.from_mesh import MESH_SUFFIXES, MadeModel, model_from_mesh, safe_name
 
 MODEL_SUFFIXES = (".urdf", ".xml")
 MAX_UNPACKED_BYTES = 500 * 2**20
@@ -47,6 +50,17 @@ def unpack_model(name: str, content: bytes, parent: Path) -> Path:
         shutil.rmtree(folder, ignore_errors=True)
         raise
     return urdf
+
+
+def new_from_mesh(name: str, content: bytes, parent: Path) -> MadeModel:
+    """A new model from an uploaded mesh, in a new folder under ``parent`` named after the file
+    (letters, digits, ``_`` and ``-`` only; ``NAME-2``… when it exists). Raises ``ModelError``
+    naming the upload; nothing is left behind then."""
+    base = Path(name).name
+    if Path(base).suffix.lower() not in MESH_SUFFIXES:
+        raise ModelError(f"{base}: start a model from a mesh: {', '.join(MESH_SUFFIXES)}")
+    folder = _free_folder(parent / safe_name(Path(base).stem))
+    return model_from_mesh(base, folder, data=content)
 
 
 def _unzip(name: str, content: bytes, folder: Path) -> Path:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TypeVar
 
 from wingstudio.model import Document
@@ -30,8 +31,8 @@ T = TypeVar("T")
 
 @dataclass(frozen=True)
 class Change:
-    """What happened to the document: ``kind`` is edit, undo, redo, replace or open (another
-    model)."""
+    """What happened to the document: ``kind`` is edit, undo, redo, replace, open (another
+    model) or save as (the same model under another file name)."""
 
     kind: str
     label: str
@@ -137,6 +138,17 @@ class EditSession:
             self._redo.clear()
             self._changed(Change("open", f"open {doc.file}", self._next_revision()))
 
+    def save_as(self, path: Path, autosave: Autosave | None) -> None:
+        """The document was written to ``path`` and is that file from now on: its path and
+        autosave move there; the history stays (its steps are the same model's)."""
+        with self._lock:
+            self._autosave_later.flush()
+            doc = self._doc
+            self._doc = Document.from_string(doc.to_string(), base_dir=Path(path).parent,
+                                             path=path, allow_outside=doc.allow_outside)
+            self._autosave = autosave
+            self._changed(Change("save as", f"save as {Path(path).name}", self._next_revision()))
+
     def _restore(self, text: str) -> None:
         doc = self._doc
         self._doc = Document.from_string(
@@ -152,7 +164,7 @@ class EditSession:
         self._autosave_later.flush()
 
     def _changed(self, change: Change) -> None:
-        if self._autosave is not None and change.kind != "open":
+        if self._autosave is not None and change.kind not in ("open", "save as"):
             if change.merge_key is None:
                 self._autosave_later.cancel()
                 self._write_autosave()
