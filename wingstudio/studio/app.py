@@ -513,6 +513,7 @@ class Studio:
             self._exported_revision = None
             self._export_md.content = ""
             self._transplant_md.content = ""
+            self._new_md.content = ""
             self.view.scale_m = None
             self.session.open(doc, autosave)
             self._export_name.value = path.name  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
