@@ -57,6 +57,7 @@ from wingstudio.flight import (
     trim,
 )
 from wingstudio.model import Document
+from wingstudio.model.kinematics import parallel_axis
 
 HERE = Path(__file__).resolve().parent
 
@@ -244,11 +245,6 @@ def rpy_matrix(rpy: Sequence[float]) -> np.ndarray:
     return trimesh.transformations.euler_matrix(*rpy, axes="sxyz")[:3, :3]
 
 
-def _shifted_inertia(inertia: np.ndarray, mass_kg: float, d_m: np.ndarray) -> np.ndarray:
-    """Parallel-axis theorem: inertia about a point ``d_m`` away from the centre of mass."""
-    return inertia + mass_kg * (float(d_m @ d_m) * np.eye(3) - np.outer(d_m, d_m))
-
-
 @dataclass(frozen=True)
 class Part:
     """One visual of a link with its mass properties, all in the link frame.
@@ -351,7 +347,7 @@ class Link:
         """Mass (kg), centre of mass (m) and inertia about it (kg·m²), in the link frame."""
         mass = sum(p.mass_kg for p in self.parts)
         com = sum(p.mass_kg * p.p_com_m for p in self.parts) / mass
-        inertia = sum(_shifted_inertia(p.inertia_com_kgm2, p.mass_kg, p.p_com_m - com) for p in self.parts)
+        inertia = sum(parallel_axis(p.inertia_com_kgm2, p.mass_kg, p.p_com_m - com) for p in self.parts)
         return mass, com, inertia
 
 

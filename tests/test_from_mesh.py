@@ -49,46 +49,52 @@ def m(values: tuple[float, ...]) -> np.ndarray:
     return np.array(values) / 1000.0
 
 
+def X_ML(doc: Document, link: str) -> np.ndarray:
+    """The link's pose in the mesh's frame (its fixed joint's origin; the root's is identity)."""
+    return np.eye(4) if link == "body" else doc.joint(f"{link}_mount").origin.matrix()
+
+
+def in_mesh_frame(doc: Document, link: str, p_L: tuple[float, float, float]) -> np.ndarray:
+    return (X_ML(doc, link) @ np.array([*p_L, 1.0]))[:3]
+
+
 def test_links_boxes_and_joints_are_the_parts(made) -> None:
     result, doc = made
     assert result.unit == "mm" and result.unit_assumed and result.merged == 1
     assert [link.name for link in doc.links] == ["body", "wing", "wing_2", "fin"]
-    assert not [p for p in doc.problems if p.severity == "error"], doc.problems
+    assert doc.problems == []
     for name, (size, centre) in PARTS.items():
         link = doc.link(name)
         assert len(link.visuals) == 1 and (result.urdf.parent / f"meshes/{name}.stl").is_file()
         (box,) = link.collisions
-        p_MoLo = np.zeros(3) if name == "body" else np.array(doc.joint(f"{name}_mount").origin.xyz)
         if name == "body":   # the box takes the screw under the belly in: 2.5 mm deeper
             size, centre = (400.0, 40.0, 45.0), (0.0, 0.0, -2.5)
         else:
             assert doc.joint(f"{name}_mount").type == "fixed"
-            np.testing.assert_allclose(p_MoLo, m(centre), atol=1e-9)
-        np.testing.assert_allclose(box.geometry.size, m(size), atol=1e-9)
-        np.testing.assert_allclose(p_MoLo + np.array(box.origin.xyz), m(centre), atol=1e-9)
+            np.testing.assert_allclose(X_ML(doc, name)[:3, 3], m(centre), atol=1e-9)
+        R_MB = X_ML(doc, name)[:3, :3] @ box.origin.matrix()[:3, :3]
+        np.testing.assert_allclose(np.abs(R_MB) @ np.array(box.geometry.size), m(size), atol=1e-9)
+        np.testing.assert_allclose(in_mesh_frame(doc, name, box.origin.xyz), m(centre), atol=1e-9)
+    assert doc.joint("fin_mount").origin.rpy == (math.pi / 2, 0.0, 0.0)   # as Drake's rudder
+    np.testing.assert_allclose(doc.link("fin").collisions[0].geometry.size, m((100, 120, 4)),
+                               atol=1e-9)                                # in the fin's own axes
 
 
 def test_wings_on_the_flat_parts_with_their_chord_span_and_quarter_chord(made) -> None:
     result, doc = made
     assert result.wings == ["wing_force", "wing_2_force"] and result.fins == ["fin_force"]
-    for name, ((length, width, _), centre) in (("wing", WING), ("wing_2", TAIL)):
+    for name, ((length, width, _), centre) in (("wing", WING), ("wing_2", TAIL),
+                                               ("fin", ((FIN[0][0], FIN[0][2], 0), FIN[1]))):
         wing = doc.force_element(f"{name}_force")
         assert wing.parent == name and wing.profile == "flat plate" and wing.origin.rpy == (0, 0, 0)
         assert wing.chord_m == pytest.approx(length / 1000, abs=1e-9)
         assert wing.span_m == pytest.approx(width / 1000, abs=1e-9)
-        p_M = np.array(doc.joint(f"{name}_mount").origin.xyz) + np.array(wing.origin.xyz)
         leading_edge_x = centre[0] + length / 2
-        np.testing.assert_allclose(p_M, m((leading_edge_x - length / 4, 0.0, centre[2])),
-                                   atol=1e-9)
-    fin = doc.force_element("fin_force")
-    (length, _, height), centre = FIN
-    assert fin.origin.rpy == pytest.approx((math.pi / 2, 0.0, 0.0), abs=1e-12)
-    assert fin.chord_m == pytest.approx(length / 1000, abs=1e-9)
-    assert fin.span_m == pytest.approx(height / 1000, abs=1e-9)
-    R = fin.origin.matrix()[:3, :3]
-    np.testing.assert_allclose(R[:, 1], (0.0, 0.0, 1.0), atol=1e-12)   # the span is vertical
-    p_M = np.array(doc.joint("fin_mount").origin.xyz) + np.array(fin.origin.xyz)
-    np.testing.assert_allclose(p_M, m((centre[0] + length / 4, 0.0, centre[2])), atol=1e-9)
+        np.testing.assert_allclose(in_mesh_frame(doc, name, wing.origin.xyz),
+                                   m((leading_edge_x - length / 4, 0.0, centre[2])), atol=1e-9)
+    R_MW = X_ML(doc, "fin")[:3, :3] @ doc.force_element("fin_force").origin.matrix()[:3, :3]
+    np.testing.assert_allclose(R_MW[:, 1], (0.0, 0.0, 1.0), atol=1e-12)  # the fin's span: up
+    np.testing.assert_allclose(R_MW[:, 0], (1.0, 0.0, 0.0), atol=1e-12)  # its chord: along x
 
 
 def test_masses_are_density_times_volume(made) -> None:
@@ -100,7 +106,7 @@ def test_masses_are_density_times_volume(made) -> None:
         inertial = doc.link(name).inertial
         assert inertial is not None
         assert inertial.mass_kg == pytest.approx(DENSITY * volume_m3, rel=1e-6)
-    a, b, c = m(FIN[0])                   # a solid box: I_xx = m (b² + c²) / 12 about its centre
+    a, c, b = m(FIN[0])   # a solid box: I_xx = m (b² + c²) / 12 about its centre (fin axes: y up)
     fin = doc.link("fin").inertial
     assert fin is not None
     np.testing.assert_allclose(np.diag(fin.matrix()),

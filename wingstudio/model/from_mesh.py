@@ -12,16 +12,18 @@ What is made, for the mesh's connected parts (``trimesh`` split):
   model tree lists them), and the part that is to be a control surface needs only its joint's
   type changed; the simulation merges fixed joints into one rigid body, so this costs nothing in
   flight.
-- A link's frame is at the centre of its part's bounds (axes parallel to the mesh's: the joint's
-  origin keeps the part where it was), and its part is written in that frame, in metres, as
+- A link's frame is at the centre of its part's bounds (axes parallel to the mesh's, a fin's
+  rolled 90° about x: the joint's origin keeps the part where it was), and its part is written
+  in that frame, in metres, as
   ``meshes/LINK.stl`` (STL holds float32: a frame at the part's centre keeps its numbers short).
 - Each link gets a collision box fitted to its part (:func:`~wingstudio.model.solids.fit_box`)
   and an inertial from its mesh as a closed solid of uniform density
   (:func:`~wingstudio.model.solids.solid_mass_properties`).
 - A flat part (oriented bounding box thickness / chord < :data:`FLAT_RATIO`) whose thin direction
-  is within :data:`PLANE_TOLERANCE_DEG` of z gets a wing (``wing``, ``wing_2``, …: the wing frame's
-  axes are the link's); one whose thin direction is near y gets a fin (``fin``…: a wing rotated
-  90° about x, so its span is along z). The span is the part's extent along the wing frame's y,
+  is within :data:`PLANE_TOLERANCE_DEG` of z gets a wing (``wing``, ``wing_2``, …); one whose thin
+  direction is near y gets a fin (``fin``…: a wing rotated 90° about x, its span along z; the
+  rotation is its link's, by its joint, as Drake's plane mounts its rudder, so the wing's own
+  origin carries none). The wing frame is the link's. The span is the part's extent along its y,
   the chord its mean chord (planform area / span: the extent along x for a rectangular plate),
   the origin the quarter chord of the mid-span section (leading edge at the largest x). The
   profile is a flat plate below 5 % thickness, else NACA 0006 below 7.5 %, else NACA 0009, with
@@ -87,7 +89,8 @@ cruise."""
 MESH_SUFFIXES = (".stl", ".obj", ".ply", ".off")
 
 R_FIN = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
-"""A fin's wing frame in its link: rotated 90° about x (``rpy_matrix((π/2, 0, 0))`` exactly)."""
+"""A fin link's axes in the model's: rolled 90° about x (``rpy_matrix((π/2, 0, 0))`` exactly),
+as Drake's plane mounts its rudder and the sample flying wing its fins."""
 
 
 @dataclass
@@ -204,6 +207,8 @@ def _parts(mesh_M: trimesh.Trimesh) -> tuple[list[_Part], int]:
     parts.sort(key=lambda p: -_box_volume(p.mesh_M))
     root = next((p for p in parts if p.flat is None), parts[0])
     parts.remove(root)
+    if root.flat == "fin":     # the root's frame is the mesh's: no roll to give a fin its span
+        root.flat = None
     return [root, *parts], len(small)
 
 
@@ -239,10 +244,11 @@ def _document(source: str, stem: str, parts: Sequence[_Part], folder: Path,
         counts[role] = counts.get(role, 0) + 1
         part.name = role if counts[role] == 1 else f"{role}_{counts[role]}"
         p_MoLo = np.zeros(3) if i == 0 else np.asarray(float32_decimal(part.mesh_M.bounds.mean(axis=0)))
+        R_ML = R_FIN if part.flat == "fin" and i > 0 else np.eye(3)
         mesh_file = folder / "meshes" / f"{part.name}.stl"
-        shifted = part.mesh_M.copy()
-        shifted.apply_translation(-p_MoLo)
-        shifted.export(mesh_file)
+        in_link = part.mesh_M.copy()
+        in_link.vertices = (part.mesh_M.vertices - p_MoLo) @ R_ML     # rows: R_MLᵀ (p_M − p_MoLo)
+        in_link.export(mesh_file)
         mesh_L = load_mesh(mesh_file)              # float32, as every reader will see it
         element = f"{source}: part '{part.name}' ({len(mesh_L.faces)} faces)"
         mass_kg, p_LoCm_L, I_Cm = solid_mass_properties([(element, mesh_L)], density_kg_m3)
@@ -250,7 +256,8 @@ def _document(source: str, stem: str, parts: Sequence[_Part], folder: Path,
         placed.append((part, p_MoLo, mesh_L))
     for part, p_MoLo, _ in placed[1:]:
         joint = etree.SubElement(robot, "joint", name=f"{part.name}_mount", type="fixed")
-        etree.SubElement(joint, "origin", xyz=_vec(p_MoLo), rpy="0 0 0")
+        roll = P.format_number(math.pi / 2) if part.flat == "fin" else "0"
+        etree.SubElement(joint, "origin", xyz=_vec(p_MoLo), rpy=f"{roll} 0 0")
         etree.SubElement(joint, "parent", link=parts[0].name)
         etree.SubElement(joint, "child", link=part.name)
     etree.indent(robot, space="  ")
@@ -285,37 +292,25 @@ def _link_xml(name: str, mass_kg: float, p_LoCm_L: np.ndarray,
 
 
 def _wing(part: _Part, mesh_L: trimesh.Trimesh) -> Wing:
-    """The wing (or fin) proposed on a flat part, its frame W in the link frame L: span along
-    W's y, chord along x (leading edge at the largest x), origin at the quarter chord of the
-    mid-span section."""
-    R_LW = np.eye(3) if part.flat == "wing" else R_FIN
-    p_W = mesh_L.vertices @ R_LW                   # rows: R_LWᵀ p_L
-    span_m = float(np.ptp(p_W[:, 1]))
-    n_W = mesh_L.face_normals @ R_LW
-    planform_m2 = float(np.sum(mesh_L.area_faces * np.abs(n_W[:, 2]))) / 2.0  # top and bottom
-    chord_m = float(float32_decimal((planform_m2 / span_m, 0.0, 0.0))[0])
-    y_mid = float(p_W[:, 1].min() + span_m / 2)
-    x_le, x_te, z_mid = _section(mesh_L, R_LW, y_mid, p_W)
-    p_LoWo_W = np.array([x_le - (x_le - x_te) / 4.0, y_mid, z_mid])
+    """The wing (or fin) proposed on a flat part, its frame the link frame L (a fin's link is
+    rolled 90° about x by its joint, so the span is along L's y either way), chord along x
+    (leading edge at the largest x), origin at the quarter chord of the mid-span section."""
+    p_L = np.asarray(mesh_L.vertices)
+    span_m = float(np.ptp(p_L[:, 1]))
+    planform_m2 = float(np.sum(mesh_L.area_faces * np.abs(mesh_L.face_normals[:, 2]))) / 2.0
+    chord_m = float32_decimal((planform_m2 / span_m, span_m, 0.0))[0]   # top and bottom halved
+    y_mid = float(p_L[:, 1].min() + span_m / 2)
+    section = mesh_L.section(plane_origin=(0.0, y_mid, 0.0), plane_normal=(0.0, 1.0, 0.0))
+    points = p_L if section is None else np.asarray(section.vertices)   # none: the whole part
+    x_le, x_te = float(points[:, 0].max()), float(points[:, 0].min())
+    z_mid = float((points[:, 2].max() + points[:, 2].min()) / 2)
+    p_LoWo_L = (x_le - (x_le - x_te) / 4.0, y_mid, z_mid)
     thickness_ratio = part.thickness_m / chord_m
     profile = ("flat plate" if thickness_ratio < 0.05
                else "NACA 0006" if thickness_ratio < 0.075 else "NACA 0009")
-    return Wing(name=f"{part.name}_force", parent=part.name,
-                origin=Origin(float32_decimal(R_LW @ p_LoWo_W),
-                              (0.0, 0.0, 0.0) if part.flat == "wing" else (math.pi / 2, 0.0, 0.0)),
-                profile=profile, chord_m=chord_m, span_m=float(float32_decimal((span_m, 0, 0))[0]),
+    return Wing(name=f"{part.name}_force", parent=part.name, origin=Origin(float32_decimal(p_LoWo_L)),
+                profile=profile, chord_m=chord_m, span_m=float32_decimal((span_m, 0.0, 0.0))[0],
                 stall_angle_deg=STALL_ANGLE_DEG, nominal_speed_mps=NOMINAL_SPEED_MPS)
-
-
-def _section(mesh_L: trimesh.Trimesh, R_LW: np.ndarray, y_mid: float, p_W: np.ndarray
-             ) -> tuple[float, float, float]:
-    """Leading edge x, trailing edge x and middle z (wing frame axes) of the mid-span section;
-    of the whole part when the plane meets no face there."""
-    section = mesh_L.section(plane_origin=R_LW @ np.array([0.0, y_mid, 0.0]),
-                             plane_normal=R_LW[:, 1])
-    points = p_W if section is None else np.asarray(section.vertices) @ R_LW
-    return (float(points[:, 0].max()), float(points[:, 0].min()),
-            float((points[:, 2].max() + points[:, 2].min()) / 2))
 
 
 def _box_distance(mesh: trimesh.Trimesh, p: np.ndarray) -> float:
