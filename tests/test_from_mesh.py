@@ -194,3 +194,23 @@ def test_the_model_flies_half_a_second(made) -> None:
     assert sim.time_s == pytest.approx(0.5)
     assert np.all(np.isfinite(sim.state.vector()))
     assert sim.root_pose()[0, 3] - x0[0] == pytest.approx(5.0, rel=0.2)
+
+
+def test_a_tapered_flying_wing_gets_its_mean_chord_and_root_quarter_chord(tmp_path: Path) -> None:
+    """A lone tapered plate (a flying wing: every part flat, so it is the root): root chord
+    200 mm at y = 0, tip chord 100 mm at y = ±500 mm, straight leading edge at x = 100 mm, 6 mm
+    thick. Mean chord = area / span = (200 + 100) / 2 = 150 mm; the mid-span section is the root,
+    so the quarter chord is at x = 100 − 200/4 = 50 mm."""
+    planform = [(100, -500), (100, 500), (0, 500), (-100, 0), (0, -500)]
+    plate = trimesh.convex.convex_hull([(x, y, z) for x, y in planform for z in (-3.0, 3.0)])
+    plate.export(tmp_path / "flying_wing.stl")
+    made = model_from_mesh(tmp_path / "flying_wing.stl", tmp_path / "out")
+    doc = Document.load(made.urdf)
+    assert [link.name for link in doc.links] == ["body"] and made.wings == ["body_force"]
+    wing = doc.force_element("body_force")
+    assert wing.chord_m == pytest.approx(0.15, abs=1e-9)
+    assert wing.span_m == pytest.approx(1.0, abs=1e-9)
+    np.testing.assert_allclose(wing.origin.xyz, (0.05, 0.0, 0.0), atol=1e-9)
+    inertial = doc.link("body").inertial
+    assert inertial is not None
+    assert inertial.mass_kg == pytest.approx(DENSITY_KG_M3 * 0.15 * 0.006, rel=1e-6)
