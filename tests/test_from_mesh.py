@@ -214,3 +214,17 @@ def test_a_tapered_flying_wing_gets_its_mean_chord_and_root_quarter_chord(tmp_pa
     inertial = doc.link("body").inertial
     assert inertial is not None
     assert inertial.mass_kg == pytest.approx(DENSITY_KG_M3 * 0.15 * 0.006, rel=1e-6)
+
+
+def test_parts_far_apart_are_each_a_link(tmp_path: Path) -> None:
+    """Two 10 mm cubes a metre apart: each is small against the whole, neither against the
+    largest part, so both are links (and the cube's mass is ρ a³)."""
+    cubes = [trimesh.creation.box((10.0, 10.0, 10.0)) for _ in range(2)]
+    cubes[1].apply_translation((-1000.0, 0.0, 0.0))
+    trimesh.util.concatenate(cubes).export(tmp_path / "two.stl")
+    made = model_from_mesh(tmp_path / "two.stl", tmp_path / "out", density_kg_m3=DENSITY)
+    doc = Document.load(made.urdf)
+    assert made.links == ["body", "part"] and made.merged == 0 and made.wings == []
+    for link in doc.links:
+        assert link.inertial is not None
+        assert link.inertial.mass_kg == pytest.approx(DENSITY * 0.01**3, rel=1e-6)

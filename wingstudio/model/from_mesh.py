@@ -4,7 +4,7 @@ wing proposed on each flat part.
 
 What is made, for the mesh's connected parts (``trimesh`` split):
 
-- Parts smaller than :data:`TINY_FRACTION` of the model's size (screws, pins, hinges) are merged
+- Parts smaller than :data:`TINY_FRACTION` of the largest part (screws, pins, hinges) are merged
   into the nearest larger part.
 - The root link ``body`` is the largest part that is not flat (a fuselage; when every part is
   flat, as in a flying wing, the largest part). Every other part is a link of its own on a fixed
@@ -66,8 +66,8 @@ MM_ABOVE = 5.0
 airframe over 5 m is rare; one of 5 mm does not fly)."""
 
 TINY_FRACTION = 0.05
-"""A part whose largest extent is below this fraction of the model's is merged into the nearest
-larger part."""
+"""A part whose largest extent is below this fraction of the largest part's is merged into the
+nearest larger part."""
 
 FLAT_RATIO = 0.15
 """A part is flat when its oriented bounding box's thickness / chord (smallest over middle
@@ -193,7 +193,7 @@ def _parts(mesh_M: trimesh.Trimesh) -> tuple[list[_Part], int]:
     """The significant connected parts, small ones merged into the nearest (the root first), and
     how many were merged. Holes are not repaired: an open part is refused for its mass."""
     pieces = mesh_M.split(only_watertight=False, repair=False) or [mesh_M]
-    size_m = float(np.max(mesh_M.extents))
+    size_m = max(float(np.max(p.extents)) for p in pieces)     # the largest part's
     big = [p for p in pieces if float(np.max(p.extents)) >= TINY_FRACTION * size_m]
     small = [p for p in pieces if float(np.max(p.extents)) < TINY_FRACTION * size_m]
     groups: list[list[trimesh.Trimesh]] = [[p] for p in big]
