@@ -13,6 +13,7 @@ import trimesh
 from conftest import SAMPLE_GLIDER
 
 from wingstudio.model import Document, ModelError
+from wingstudio.model.folder import references as references_of
 from wingstudio.studio.opening import new_from_mesh
 
 
@@ -74,3 +75,44 @@ def test_save_as_over_the_model_itself_is_an_export(studio_copy) -> None:
     assert studio.save_as(Path(path).name) == path
     assert Document.load(path).force_element("wing_force").chord_m == 0.2
     assert not path.with_name("glider.autosave.urdf").exists()
+
+
+def test_save_as_into_a_new_folder_copies_what_the_model_references(studio_copy) -> None:
+    """``FOLDER/NAME``: a new folder beside the model's, with its meshes (and an uploaded
+    profile) at the same relative paths, so the saved model opens with everything; the
+    document's folder follows, and an existing folder is never written into."""
+    studio = studio_copy(SAMPLE_GLIDER)
+    old = studio.session.doc.path
+    assert old is not None
+    (old.parent / "foil.dat").write_text(
+        "foil\n1 0\n0.5 0.05\n0 0\n0.5 -0.05\n1 0\n", encoding="utf-8")
+    studio.session.apply("profile", lambda doc: doc.update_force_element("wing_force",
+                                                                          profile="foil.dat"))
+    target = studio.save_as("glider v2/glider")
+    assert target == old.parent.parent / "glider_v2" / "glider.urdf"
+    references = {ref for _, ref in references_of(Document.load(target))}
+    assert references == {"meshes/fuselage.stl", "meshes/wing.stl", "meshes/elevator.stl",
+                          "foil.dat"}
+    for ref in references:
+        assert (target.parent / ref).read_bytes() == (old.parent / ref).read_bytes()
+    saved = Document.load(target)
+    assert not [p for p in saved.problems if p.severity == "error"]
+    assert studio.session.doc.base_dir == target.parent and studio.session.doc.path == target
+    assert studio.session.doc.resolve("meshes/wing.stl") == target.parent / "meshes" / "wing.stl"
+    before = target.read_bytes()
+    assert studio.save_as("glider v2/glider") is None       # the folder exists now: refused
+    assert target.read_bytes() == before
+
+
+def test_a_reference_outside_the_model_folder_is_refused_before_copying(tmp_path: Path) -> None:
+    from wingstudio.model.folder import copy_references
+
+    model = tmp_path / "model" / "m.urdf"
+    model.parent.mkdir()
+    (tmp_path / "outside.stl").write_bytes(airframe_stl())
+    model.write_text('<robot name="m"><link name="a"><visual><geometry>'
+                     '<mesh filename="../outside.stl"/></geometry></visual></link></robot>')
+    doc = Document.load(model, allow_outside=True)
+    with pytest.raises(ModelError, match=r"link 'a' visual 0: '../outside.stl' is outside"):
+        copy_references(doc, tmp_path / "new")
+    assert not (tmp_path / "new").exists()

@@ -17,10 +17,11 @@ from __future__ import annotations
 import base64
 import concurrent.futures
 import os
+import shutil
 import signal
 import sys
 from collections.abc import Callable
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Literal
 
 import numpy as np
@@ -29,6 +30,8 @@ from viser._messages import HotkeyKey, KeyModifier
 
 from wingstudio._resources import data_dir, sample_model
 from wingstudio.model import Document, ModelError, transplant
+from wingstudio.model.folder import copy_references
+from wingstudio.model.from_mesh import safe_name
 from wingstudio.model.views import Collision, Link, Problem, Wing
 
 from . import commands
@@ -401,17 +404,17 @@ class Studio:
             target, data = written
             event.client.send_file_download(target.name, data)
 
-    def _export_file(self, text: str, client: viser.ClientHandle | None
-                     ) -> tuple[Path, bytes] | None:
-        """Write the document as ``text`` (a file name) in the model's folder and show what
-        changed since it was opened; the file and its bytes, or None when refused."""
+    def _export_file(self, text: str, client: viser.ClientHandle | None,
+                     folder: Path | None = None) -> tuple[Path, bytes] | None:
+        """Write the document as ``text`` (a file name) in ``folder`` (default: the model's) and
+        show what changed since it was opened; the file and its bytes, or None when refused."""
         name = Path(text.strip()).name
         if not name:
             self.notify("Export", "give a file name", client)
             return None
         with self.session.lock:
             doc = self.session.doc
-            target = doc.base_dir / name
+            target = (folder or doc.base_dir) / name
             lines = summarize(self.opened, doc)
             try:
                 doc.save(target)
@@ -451,9 +454,12 @@ class Studio:
                  "parts; a new folder beside this model's; replaces the document and its history")
         new_model.on_upload(self._new_from_mesh)
         self._new_md = gui.add_markdown("")
-        self._save_as_name = gui.add_text("save as (file name)", _copy_name(self.session.doc))
-        gui.add_button("Save as…", hint="write the model under this name in its folder and go "
-                                        "on editing that file (the autosave follows)"
+        self._save_as_name = gui.add_text("save as (file name)", _copy_name(self.session.doc),
+                                          hint="NAME.urdf in the model's folder, or "
+                                               "FOLDER/NAME.urdf: a new folder beside it with "
+                                               "copies of the meshes and profiles")
+        gui.add_button("Save as…", hint="write the model under this name and go on editing "
+                                        "that file (the autosave follows)"
                        ).on_click(self._save_as)
 
     def _new_from_mesh(self, event: viser.GuiEvent) -> None:
@@ -468,14 +474,33 @@ class Studio:
         self.notify("New from mesh", f"{uploaded.name} → {made.urdf}: {made.summary()}", event.client)
 
     def save_as(self, text: str, client: viser.ClientHandle | None = None) -> Path | None:
-        """Export the document as ``text`` (a file name, ``.urdf`` added when it has no model
-        suffix) in its folder, then make that file the document's path and autosave."""
-        name = Path(text.strip()).name
+        """Export the document as ``text``, then make that file the document's path and
+        autosave. ``NAME`` goes in the model's folder; ``FOLDER/NAME`` in a new folder beside it,
+        with copies of the files the model references (``.urdf`` is added to a name without a
+        model suffix)."""
+        parts = PurePosixPath(text.strip().replace("\\", "/")).parts
+        name = parts[-1] if parts else ""
         if name and Path(name).suffix.lower() not in MODEL_SUFFIXES:
             name += ".urdf"
         with self.session.lock:
-            written = self._export_file(name, client)
+            folder = None
+            if len(parts) == 2 and parts[0] not in (".", ".."):
+                folder = self.session.doc.base_dir.parent / safe_name(parts[0])
+                if folder.exists():
+                    self.notify("Export failed", f"{folder}: exists; give a new folder name",
+                                client)
+                    return None
+                try:
+                    folder.mkdir()
+                    copy_references(self.session.doc, folder)
+                except (ModelError, OSError) as err:
+                    shutil.rmtree(folder, ignore_errors=True)
+                    self.notify("Export failed", f"{folder}: {err}", client)
+                    return None
+            written = self._export_file(name, client, folder)
             if written is None:
+                if folder is not None:
+                    shutil.rmtree(folder, ignore_errors=True)
                 return None
             target = written[0]
             doc = self.session.doc

@@ -1,0 +1,62 @@
+"""The files a model references (visual and collision meshes, wing profile files), and copying
+them into a new folder, so that a model saved there opens with everything it had.
+
+Example::
+
+    copied = copy_references(doc, Path("/models/glider-v2"))   # meshes/wing.stl, …
+    doc.save("/models/glider-v2/glider.urdf")
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path, PurePosixPath
+from typing import TYPE_CHECKING
+
+from .views import classify_profile
+
+if TYPE_CHECKING:
+    from .document import Document
+
+__all__ = ["copy_references", "references"]
+
+
+def references(doc: Document) -> list[tuple[str, str]]:
+    """``(element, reference)`` of every file the document names: each visual's and collision's
+    mesh, each wing's profile file; as written in the URDF."""
+    found: list[tuple[str, str]] = []
+    for link in doc.links:
+        for kind, items in (("visual", link.visuals), ("collision", link.collisions)):
+            for item in items:
+                if item.geometry.kind == "mesh" and item.geometry.filename:
+                    found.append((f"link '{link.name}' {kind} {item.index}", item.geometry.filename))
+    for wing in doc.wings:
+        parsed = classify_profile(wing.profile)
+        if parsed is not None and parsed.kind in ("dat", "mat", "csv"):
+            found.append((f"force_element '{wing.name}'", wing.profile))
+    return found
+
+
+def copy_references(doc: Document, folder: Path) -> list[Path]:
+    """Copy the files the document references by a relative path (inside its folder) to the same
+    relative paths under ``folder``; returns the copies. ``package://``, ``file://`` and absolute
+    references name the same file from anywhere and are not copied; a file that is missing is
+    not either (the model's checks report it). Raises ``ModelError`` naming the element when a
+    relative reference leaves the model's folder (``../``), before anything is copied."""
+    from .document import ModelError
+
+    base = doc.base_dir.resolve()
+    plan: dict[Path, Path] = {}
+    for element, ref in references(doc):
+        if "://" in ref or Path(ref).is_absolute():
+            continue
+        source = (base / ref).resolve()
+        if not source.is_relative_to(base):
+            raise ModelError(f"{doc.file}: {element}: {ref!r} is outside the model's folder: it "
+                             "cannot be copied beside the model; save in the model's folder")
+        if source.is_file():
+            plan[source] = folder / PurePosixPath(*source.relative_to(base).parts)
+    for source, target in plan.items():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(source, target)
+    return list(plan.values())
