@@ -485,39 +485,51 @@ class Studio:
         with self.session.lock:
             folder = None
             if len(parts) == 2 and parts[0] not in (".", ".."):
-                folder = self.session.doc.base_dir.parent / safe_name(parts[0])
-                if folder.exists():
-                    self.notify("Export failed", f"{folder}: exists; give a new folder name",
-                                client)
-                    return None
-                try:
-                    folder.mkdir()
-                    copy_references(self.session.doc, folder)
-                except (ModelError, OSError) as err:
-                    shutil.rmtree(folder, ignore_errors=True)
-                    self.notify("Export failed", f"{folder}: {err}", client)
+                folder = self._new_folder(parts[0], client)
+                if folder is None:
                     return None
             written = self._export_file(name, client, folder)
             if written is None:
                 if folder is not None:
                     shutil.rmtree(folder, ignore_errors=True)
                 return None
-            target = written[0]
-            doc = self.session.doc
-            if doc.path is None or target.resolve() != doc.path.resolve():
-                if self.autosave is not None:
-                    self.autosave.discard()          # its edits are in the new file
-                beside = Autosave.beside(target)
-                self.autosave = beside if os.access(target.parent, os.W_OK) else None
-                summary = self._export_md.content
-                self.session.save_as(target, self.autosave)
-                self._exported_revision = self.session.revision   # the summary still holds
-                self._export_md.content = summary
-                self.opened = Document.from_string(self.session.doc.to_string(),
-                                                   base_dir=target.parent, path=target)
-                self._export_name.value = target.name  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
-        self.notify("Saved as", str(target), client)
-        return target
+            self._follow(written[0])
+        self.notify("Saved as", str(written[0]), client)
+        return written[0]
+
+    def _new_folder(self, name: str, client: viser.ClientHandle | None) -> Path | None:
+        """A new folder beside the model's with copies of the files it references, or None
+        (refused: it exists, or a reference leaves the model's folder)."""
+        folder = self.session.doc.base_dir.parent / safe_name(name)
+        if folder.exists():
+            self.notify("Export failed", f"{folder}: exists; give a new folder name", client)
+            return None
+        try:
+            folder.mkdir()
+            copy_references(self.session.doc, folder)
+        except (ModelError, OSError) as err:
+            shutil.rmtree(folder, ignore_errors=True)
+            self.notify("Export failed", f"{folder}: {err}", client)
+            return None
+        return folder
+
+    def _follow(self, target: Path) -> None:
+        """The document is the file ``target`` from now on (Save as): path, autosave, the
+        baseline of the export summary and the export name; the history stays."""
+        doc = self.session.doc
+        if doc.path is not None and target.resolve() == doc.path.resolve():
+            return                                   # an export over the model itself
+        if self.autosave is not None:
+            self.autosave.discard()                  # its edits are in the new file
+        beside = Autosave.beside(target)
+        self.autosave = beside if os.access(target.parent, os.W_OK) else None
+        summary = self._export_md.content
+        self.session.save_as(target, self.autosave)
+        self._exported_revision = self.session.revision   # the summary still holds
+        self._export_md.content = summary
+        self.opened = Document.from_string(self.session.doc.to_string(),
+                                           base_dir=target.parent, path=target)
+        self._export_name.value = target.name  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
 
     def _save_as(self, event: viser.GuiEvent) -> None:
         self.save_as(str(self._save_as_name.value), event.client)
