@@ -17,10 +17,11 @@ from __future__ import annotations
 import base64
 import concurrent.futures
 import os
+import shutil
 import signal
 import sys
 from collections.abc import Callable
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Literal
 
 import numpy as np
@@ -29,6 +30,8 @@ from viser._messages import HotkeyKey, KeyModifier
 
 from wingstudio._resources import data_dir, sample_model
 from wingstudio.model import Document, ModelError, transplant
+from wingstudio.model.folder import copy_references
+from wingstudio.model.from_mesh import safe_name
 from wingstudio.model.views import Collision, Link, Problem, Wing
 
 from . import commands
@@ -41,7 +44,7 @@ from .gizmo import SelectionGizmo
 from .inspector import Inspector
 from .live import DRAG_RGB, LIFT_RGB, SLIPSTREAM_RGB, THRUST_RGB, LivePanel
 from .meshes import MeshLibrary, pick_point
-from .opening import unpack_model
+from .opening import MODEL_SUFFIXES, new_from_mesh, unpack_model
 from .plan_panel import PlanPanel
 from .scene import SceneView, collision_legend, framing
 from .selection import Selection, all_selections
@@ -227,6 +230,7 @@ class Studio:
                  "its undo history",
         )
         open_model.on_upload(self._open_uploaded)
+        self._build_new_and_save_as(gui)
 
     def _build_start(self, gui: viser.GuiApi) -> None:
         """The bundled models by name, and a button that opens the chosen one."""
@@ -395,19 +399,28 @@ class Studio:
             self.notify("Refused", str(err), event.client)
 
     def _export(self, event: viser.GuiEvent) -> None:
-        name = Path(str(self._export_name.value).strip()).name
+        written = self._export_file(str(self._export_name.value), event.client)
+        if written is not None and event.client is not None:
+            target, data = written
+            event.client.send_file_download(target.name, data)
+
+    def _export_file(self, text: str, client: viser.ClientHandle | None,
+                     folder: Path | None = None) -> tuple[Path, bytes] | None:
+        """Write the document as ``text`` (a file name) in ``folder`` (default: the model's) and
+        show what changed since it was opened; the file and its bytes, or None when refused."""
+        name = Path(text.strip()).name
         if not name:
-            self.notify("Export", "give a file name", event.client)
-            return
+            self.notify("Export", "give a file name", client)
+            return None
         with self.session.lock:
             doc = self.session.doc
-            target = doc.base_dir / name
+            target = (folder or doc.base_dir) / name
             lines = summarize(self.opened, doc)
             try:
                 doc.save(target)
             except (ModelError, OSError) as err:
-                self.notify("Export failed", str(err), event.client)
-                return
+                self.notify("Export failed", str(err), client)
+                return None
             data = doc.to_bytes()
             self.inspector.keep_uploads()
             if doc.path is not None and target.resolve() == doc.path.resolve():
@@ -419,8 +432,7 @@ class Studio:
         summary = "\n".join(f"- {line}" for line in lines) or "- no changes"
         self._exported_revision = self.session.revision
         self._export_md.content = f"**Exported** `{target}`:\n\n{summary}"
-        if event.client is not None:
-            event.client.send_file_download(name, data)
+        return target, data
 
     def _open_uploaded(self, event: viser.GuiEvent) -> None:
         uploaded = event.target.value
@@ -431,6 +443,96 @@ class Studio:
             self.notify("Open refused", str(err), event.client)
             return
         self.notify("Opened", f"{uploaded.name} → {path}", event.client)
+
+    def _build_new_and_save_as(self, gui: viser.GuiApi) -> None:
+        """*New from mesh…* (an uploaded STL or OBJ becomes a new model folder beside this
+        model's, opened) and *Save as…* (the document written under a new file name in its
+        folder, which it is from then on)."""
+        new_model = gui.add_upload_button(
+            "New from mesh… (.stl/.obj)", mime_type=".stl,.STL,.obj,.OBJ",
+            hint="its parts become links with boxes and inertials, wings proposed on the flat "
+                 "parts; a new folder beside this model's; replaces the document and its history")
+        new_model.on_upload(self._new_from_mesh)
+        self._new_md = gui.add_markdown("")
+        self._save_as_name = gui.add_text("save as (file name)", _copy_name(self.session.doc),
+                                          hint="NAME.urdf in the model's folder, or "
+                                               "FOLDER/NAME.urdf: a new folder beside it with "
+                                               "copies of the meshes and profiles")
+        gui.add_button("Save as…", hint="write the model under this name and go on editing "
+                                        "that file (the autosave follows)"
+                       ).on_click(self._save_as)
+
+    def _new_from_mesh(self, event: viser.GuiEvent) -> None:
+        uploaded = event.target.value
+        try:
+            made = new_from_mesh(uploaded.name, uploaded.content, self.session.doc.base_dir.parent)
+            self.open_model(made.urdf)
+        except (ModelError, OSError) as err:
+            self.notify("Open refused", str(err), event.client)
+            return
+        self._new_md.content = "**New from mesh**:\n\n" + "\n".join(f"- {line}" for line in made.lines())
+        self.notify("New from mesh", f"{uploaded.name} → {made.urdf}: {made.summary()}", event.client)
+
+    def save_as(self, text: str, client: viser.ClientHandle | None = None) -> Path | None:
+        """Export the document as ``text``, then make that file the document's path and
+        autosave. ``NAME`` goes in the model's folder; ``FOLDER/NAME`` in a new folder beside it,
+        with copies of the files the model references (``.urdf`` is added to a name without a
+        model suffix)."""
+        parts = PurePosixPath(text.strip().replace("\\", "/")).parts
+        name = parts[-1] if parts else ""
+        if name and Path(name).suffix.lower() not in MODEL_SUFFIXES:
+            name += ".urdf"
+        with self.session.lock:
+            folder = None
+            if len(parts) == 2 and parts[0] not in (".", ".."):
+                folder = self._new_folder(parts[0], client)
+                if folder is None:
+                    return None
+            written = self._export_file(name, client, folder)
+            if written is None:
+                if folder is not None:
+                    shutil.rmtree(folder, ignore_errors=True)
+                return None
+            self._follow(written[0])
+        self.notify("Saved as", str(written[0]), client)
+        return written[0]
+
+    def _new_folder(self, name: str, client: viser.ClientHandle | None) -> Path | None:
+        """A new folder beside the model's with copies of the files it references, or None
+        (refused: it exists, or a reference leaves the model's folder)."""
+        folder = self.session.doc.base_dir.parent / safe_name(name)
+        if folder.exists():
+            self.notify("Export failed", f"{folder}: exists; give a new folder name", client)
+            return None
+        try:
+            folder.mkdir()
+            copy_references(self.session.doc, folder)
+        except (ModelError, OSError) as err:
+            shutil.rmtree(folder, ignore_errors=True)
+            self.notify("Export failed", f"{folder}: {err}", client)
+            return None
+        return folder
+
+    def _follow(self, target: Path) -> None:
+        """The document is the file ``target`` from now on (Save as): path, autosave, the
+        baseline of the export summary and the export name; the history stays."""
+        doc = self.session.doc
+        if doc.path is not None and target.resolve() == doc.path.resolve():
+            return                                   # an export over the model itself
+        if self.autosave is not None:
+            self.autosave.discard()                  # its edits are in the new file
+        beside = Autosave.beside(target)
+        self.autosave = beside if os.access(target.parent, os.W_OK) else None
+        summary = self._export_md.content
+        self.session.save_as(target, self.autosave)
+        self._exported_revision = self.session.revision   # the summary still holds
+        self._export_md.content = summary
+        self.opened = Document.from_string(self.session.doc.to_string(),
+                                           base_dir=target.parent, path=target)
+        self._export_name.value = target.name  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+
+    def _save_as(self, event: viser.GuiEvent) -> None:
+        self.save_as(str(self._save_as_name.value), event.client)
 
     def open_model(self, path: Path) -> None:
         """Replace the document by the model at ``path``: scene, panels and an empty history
@@ -448,9 +550,11 @@ class Studio:
             self._exported_revision = None
             self._export_md.content = ""
             self._transplant_md.content = ""
+            self._new_md.content = ""
             self.view.scale_m = None
             self.session.open(doc, autosave)
             self._export_name.value = path.name  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+            self._save_as_name.value = _copy_name(doc)  # type: ignore[misc]  # as above
             self._place_camera(self.view.scale_m or 1.0)
         self.frame_all()
 
@@ -655,6 +759,11 @@ def arrow_legend() -> str:
 def _count(n: int, what: str) -> str:
     """``1 joint``, ``2 joints``."""
     return f"{n} {what}{'' if n == 1 else 's'}"
+
+
+def _copy_name(doc: Document) -> str:
+    """The *Save as* field's first text: ``NAME-copy.urdf`` beside ``NAME.urdf``."""
+    return f"{doc.path.stem}-copy{doc.path.suffix}" if doc.path else "model.urdf"
 
 
 def _set_content(markdown: viser.GuiMarkdownHandle, content: str) -> None:
