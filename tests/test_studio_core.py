@@ -19,10 +19,11 @@ from wingstudio.studio.app import Studio
 from wingstudio.studio.autosave import Autosave
 from wingstudio.studio.changes import summarize
 from wingstudio.studio.kinematics import link_poses, mirror_origin
-from wingstudio.studio.meshes import MeshLibrary, pick_point
+from wingstudio.studio.meshes import MeshLibrary
 from wingstudio.studio.scene import SceneView
 from wingstudio.studio.selection import Selection, all_selections
 from wingstudio.studio.session import EditSession
+from wingstudio.studio.snapping import FeatureCache, pick_surface, snap_hit
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE_PLANE = ROOT / "sample_models" / "plane" / "plane.urdf"
@@ -154,8 +155,10 @@ def test_fit_box_encloses_the_mesh_and_place_on_mesh_puts_the_face_on_it(
     view.draw(session.doc, None)
     X_WL = view.X_WL[link]
     top = X_WL[:3, :3] @ meshes_L[0].centroid + X_WL[:3, 3]
-    hit = pick_point(top + np.array([0.0, 0.0, 5.0]), (0.0, 0.0, -1.0), view.meshes_W())
-    assert hit is not None and hit.link == link
+    surface = pick_surface(top + np.array([0.0, 0.0, 5.0]), (0.0, 0.0, -1.0),
+                           view.visual_meshes_L, view.X_WL)
+    assert surface is not None and surface.link == link
+    hit = snap_hit(surface, "surface", FeatureCache().features(surface.mesh_L), view.X_WL).hit
     commands.place_on_mesh(session, Selection.collision(link, small), hit, view.X_WL)
     placed = session.doc.link(link).collisions[small]
     centre_W = X_WL[:3, :3] @ np.asarray(placed.origin.xyz) + X_WL[:3, 3]

@@ -40,12 +40,13 @@ from .flight_panel import FlightPanel
 from .gizmo import SelectionGizmo
 from .inspector import Inspector
 from .live import DRAG_RGB, LIFT_RGB, SLIPSTREAM_RGB, THRUST_RGB, LivePanel
-from .meshes import MeshLibrary, pick_point
+from .meshes import MeshLibrary
 from .opening import unpack_model
 from .plan_panel import PlanPanel
 from .scene import SceneView, collision_legend, framing
 from .selection import Selection, all_selections
 from .session import Change, EditSession
+from .snapping import MODES, FeatureCache, pick_surface, snap_hit
 from .study_panel import StudyPanel
 from .tree import ModelTree
 
@@ -206,6 +207,7 @@ class Studio:
         self._add_shortcuts(gui)
         self._place = gui.add_button("Place on mesh", hint="then click the model's surface")
         self._place.on_click(self._toggle_place)
+        self._build_snap_control(gui)
         snap = gui.add_number("gizmo snap (m, 0 = off)", 0.0, min=0.0, step=0.001)
         snap.on_update(lambda e: setattr(self.gizmo, "snap_m", float(snap.value)))
 
@@ -381,18 +383,39 @@ class Studio:
             self._place.label = "Cancel placing" if placing else "Place on mesh"
             self.gizmo.attach(None if placing else self.selection, self.view.X_WL)
 
+    def _build_snap_control(self, gui: viser.GuiApi) -> None:
+        """*Place on mesh* snaps the clicked point to the feature chosen here
+        (``wingstudio.studio.snapping``)."""
+        self._features = FeatureCache()
+        self._snap_mode = gui.add_dropdown(
+            "place: snap to", MODES, initial_value="surface",
+            hint="the clicked point goes to the nearest such feature within 5 % of the clicked "
+                 "part's size (facet, part, planes and quarter chord: those of the part clicked)")
+
     def _scene_clicked(self, event: viser.SceneClickEvent) -> None:
         if not self.placing or self.selection is None:
             return
-        hit = pick_point(event.ray_origin, event.ray_direction, self.view.meshes_W())
+        self._place_at_click(self.selection, event.ray_origin, event.ray_direction, event.client)
+
+    def _place_at_click(self, selection: Selection, ray_origin_W: tuple[float, float, float],
+                        ray_direction_W: tuple[float, float, float],
+                        client: viser.ClientHandle | None) -> None:
+        """Place ``selection`` at the clicked point snapped as the dropdown says: one edit."""
+        hit = pick_surface(ray_origin_W, ray_direction_W, self.view.visual_meshes_L,
+                           self.view.X_WL)
         if hit is None:
-            self.notify("Place on mesh", "the click missed the model; try again", event.client)
+            self.notify("Place on mesh", "the click missed the model; try again", client)
             return
         self._set_placing(False)
+        snap = snap_hit(hit, str(self._snap_mode.value), self._features.features(hit.mesh_L),
+                        self.view.X_WL)
         try:
-            commands.place_on_mesh(self.session, self.selection, hit, self.view.X_WL)
+            commands.place_on_mesh(self.session, selection, snap.hit, self.view.X_WL,
+                                   snap.on_surface)
         except ModelError as err:
-            self.notify("Refused", str(err), event.client)
+            self.notify("Refused", str(err), client)
+            return
+        self.notify("Placed", f"{selection.label} at the {snap.describe()}", client)
 
     def _export(self, event: viser.GuiEvent) -> None:
         name = Path(str(self._export_name.value).strip()).name

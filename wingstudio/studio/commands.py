@@ -179,12 +179,13 @@ def parent_of(session: EditSession, selection: Selection) -> str:
 
 
 def place_on_mesh(session: EditSession, selection: Selection, hit: Hit,
-                  X_WL: dict[str, np.ndarray]) -> None:
+                  X_WL: dict[str, np.ndarray], on_surface: bool = True) -> None:
     """Move the selected origin to a picked point of a mesh, keeping its rotation.
 
     A collision box is placed with the face turned toward the picked surface on the point (the
-    box sits inside the mesh); any other element puts its origin on the point. A click is far
-    coarser than a micrometre, so the position is rounded to one.
+    box sits inside the mesh) when the point is ``on_surface``; any other element, or a box sent
+    to a point inside the part (its centre, a quarter chord), puts its origin on the point. A
+    click is far coarser than a micrometre, so the position is rounded to one.
     """
     target = selection.resolve(session.doc)
     if target is None or isinstance(target, Link):
@@ -192,7 +193,8 @@ def place_on_mesh(session: EditSession, selection: Selection, hit: Hit,
     parent = parent_of(session, selection)
     X_LW = np.linalg.inv(X_WL[parent])
     p_L = X_LW[:3, :3] @ hit.point_W + X_LW[:3, 3]
-    if isinstance(target, Collision) and target.geometry.kind == "box" and target.geometry.size:
+    if (on_surface and isinstance(target, Collision) and target.geometry.kind == "box"
+            and target.geometry.size):
         n_L = X_LW[:3, :3] @ hit.normal_W
         R_LB = target.origin.matrix()[:3, :3]
         n_B = R_LB.T @ n_L

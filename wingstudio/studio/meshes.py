@@ -1,10 +1,10 @@
-"""Visual meshes: loading through the document's reference resolution, picking and box fitting.
+"""Visual meshes: loading through the document's reference resolution, box fitting, mass
+properties (picking and snapping: ``snapping``).
 
 Example::
 
     library = MeshLibrary()
     mesh, problem = library.load(doc, visual)      # trimesh in the visual's frame, or a Problem
-    hit = pick_point(ray_origin_W, ray_direction_W, world_meshes)
     origin, size = fit_box([mesh_in_link_frame])
 """
 
@@ -64,31 +64,6 @@ class MeshLibrary:
             loaded.apply_scale(np.asarray(geometry.scale, dtype=float))
             self._cache[key] = loaded
         return self._cache[key], None
-
-
-def pick_point(
-    ray_origin_W: Sequence[float],
-    ray_direction_W: Sequence[float],
-    meshes_W: Sequence[tuple[str, trimesh.Trimesh]],
-) -> Hit | None:
-    """The nearest intersection of a ray with any of ``meshes_W`` (pairs of link name and mesh
-    in world coordinates), or ``None`` when the ray misses them all."""
-    origin = np.asarray(ray_origin_W, dtype=float)
-    direction = np.asarray(ray_direction_W, dtype=float)
-    direction = direction / np.linalg.norm(direction)
-    best: Hit | None = None
-    for link, mesh in meshes_W:
-        locations, _, faces = mesh.ray.intersects_location(
-            origin[None, :], direction[None, :], multiple_hits=False
-        )
-        for point, face in zip(locations, faces, strict=True):
-            distance = float(np.dot(point - origin, direction))
-            if distance >= 0 and (best is None or distance < best.distance_m):
-                normal = mesh.face_normals[face]
-                if np.dot(normal, direction) > 0:
-                    normal = -normal
-                best = Hit(link, point, normal, distance)
-    return best
 
 
 def fit_box(meshes_L: Sequence[trimesh.Trimesh]) -> tuple[Origin, tuple[float, float, float]]:
