@@ -147,6 +147,11 @@ class Features:
         return centres / np.where(weight > 0, weight, 1.0)[:, None]
 
     @cached_property
+    def facet_faces(self) -> np.ndarray:
+        """The number of faces in each facet."""
+        return np.bincount(self.face_facet)
+
+    @cached_property
     def face_part(self) -> np.ndarray:
         """For each face, the index of its connected part (faces sharing edges)."""
         mesh = self.mesh
@@ -217,8 +222,8 @@ def snap_hit(hit: SurfaceHit, mode: str, features: Features, X_WL: Mapping[str, 
     centre*, *part mid-plane (y)* (the point moved along the link's y to the middle of the part),
     *symmetry plane (y = 0)* (moved along world y onto the plane) and *quarter chord (wing)* (see
     :func:`quarter_chord_L`) use the facet or part clicked; *any feature* takes the nearest point
-    feature (vertex, edge midpoint, the facet's or the part's centre) within the tolerance, else
-    the nearer plane within it, else the surface point.
+    feature (vertex, edge midpoint, the centre of the facet if it has several faces, the part's
+    centre) within the tolerance, else the nearer plane within it, else the surface point.
     """
     if mode not in MODES:
         raise ValueError(f"snap mode {mode!r}: expected one of {', '.join(MODES)}")
@@ -266,7 +271,8 @@ def snap_hit(hit: SurfaceHit, mode: str, features: Features, X_WL: Mapping[str, 
     if mode in ("edge midpoint", "any feature"):
         candidates["edge midpoint"] = features.edge_midpoints
     if mode == "any feature":
-        candidates["facet centre"] = facet_centre[None, :]
+        if features.facet_faces[features.face_facet[hit.face]] > 1:   # a flat face, not a triangle
+            candidates["facet centre"] = facet_centre[None, :]
         candidates["part centre"] = part_centre[None, :]
     best = _nearest(p, candidates, tolerance)
     if best is not None:
