@@ -26,6 +26,7 @@ from wingstudio.studio.snapping import (
     Features,
     SurfaceHit,
     pick_surface,
+    snap_free_point,
     snap_hit,
 )
 
@@ -253,5 +254,52 @@ def test_place_on_mesh_with_a_snap_mode_is_one_undoable_edit(studio_copy) -> Non
     placed = np.asarray(studio.session.doc.force_element("elevator_force").origin.xyz)
     np.testing.assert_allclose(placed, expected_L, atol=1e-6, rtol=0)
     assert math.isclose(placed[1], mesh.bounds[1, 1], abs_tol=1e-6)
+    studio.session.undo()
+    assert studio.session.doc.to_string() == before
+
+
+def test_a_point_off_the_surface_snaps_to_the_nearest_feature_within_the_tolerance() -> None:
+    mesh = _box_L()
+    meshes_L, cache = {"body": [mesh]}, FeatureCache()
+    tolerance = TOLERANCE_FRACTION * float(np.linalg.norm(EXTENTS))
+    corner = CENTRE_L + EXTENTS / 2
+    outward = np.array([2.0, 1.0, 2.0]) / 3
+    near = snap_free_point(_to_W(corner + 0.9 * tolerance * outward), "vertex", meshes_L,
+                           X_WL, cache)
+    assert near is not None and near.feature == "vertex"
+    np.testing.assert_allclose(near.point_W, _to_W(corner), atol=1e-12)
+    assert snap_free_point(_to_W(corner + 1.1 * tolerance * outward), "vertex", meshes_L,
+                           X_WL, cache) is None
+    centre = snap_free_point(_to_W(CENTRE_L + 0.01), "any feature", meshes_L, X_WL, cache)
+    assert centre is not None and centre.feature == "part centre"
+    np.testing.assert_allclose(centre.point_W, _to_W(CENTRE_L), atol=1e-12)
+    face = CENTRE_L + np.array([0.0, 0.0, EXTENTS[2] / 2])
+    facet = snap_free_point(_to_W(face + 0.005), "facet centre", meshes_L, X_WL, cache)
+    assert facet is not None
+    np.testing.assert_allclose(facet.point_W, _to_W(face), atol=1e-12)
+    assert snap_free_point(_to_W(corner), "surface", meshes_L, X_WL, cache) is None
+
+
+def test_a_gizmo_drop_snaps_when_ticked_in_the_same_undo_step(studio_copy) -> None:
+    studio = studio_copy(Path(GLIDER))
+    before = studio.session.doc.to_string()
+    selection = Selection.force_element("elevator_force")
+    studio.select(selection)
+    mesh = studio.view.visual_meshes_L["elevator"][0]
+    corner_L = mesh.vertices[np.argmax(mesh.vertices @ np.array([-1.0, 1.0, 0.0]))]
+    X = studio.view.X_WL["elevator"]
+    drop_W = X[:3, :3] @ (corner_L + np.array([-0.002, 0.002, 0.0005])) + X[:3, 3]
+    wxyz = np.array([1.0, 0.0, 0.0, 0.0])
+    studio.gizmo.moved(drop_W, wxyz, "drag-1")
+    assert studio.gizmo.on_drag_end is not None
+    studio.gizmo.on_drag_end(selection, "drag-1")   # unticked: the drop stays where it was
+    dropped = np.asarray(studio.session.doc.force_element("elevator_force").origin.xyz)
+    np.testing.assert_allclose(dropped, corner_L + [-0.002, 0.002, 0.0005], atol=1e-6)
+    studio._snap_mode.value = "vertex"
+    studio._snap_drops.value = True
+    studio.gizmo.moved(drop_W, wxyz, "drag-1")
+    studio.gizmo.on_drag_end(selection, "drag-1")
+    snapped = np.asarray(studio.session.doc.force_element("elevator_force").origin.xyz)
+    np.testing.assert_allclose(snapped, corner_L, atol=1e-6, rtol=0)
     studio.session.undo()
     assert studio.session.doc.to_string() == before

@@ -29,7 +29,7 @@ from viser._messages import HotkeyKey, KeyModifier
 
 from wingstudio._resources import data_dir, sample_model
 from wingstudio.model import Document, ModelError, transplant
-from wingstudio.model.views import Collision, Link, Problem, Wing
+from wingstudio.model.views import Collision, Link, Origin, Problem, Wing
 
 from . import commands
 from .autosave import Autosave
@@ -39,6 +39,7 @@ from .export_panel import add_export_panel
 from .flight_panel import FlightPanel
 from .gizmo import SelectionGizmo
 from .inspector import Inspector
+from .kinematics import tidy
 from .live import DRAG_RGB, LIFT_RGB, SLIPSTREAM_RGB, THRUST_RGB, LivePanel
 from .meshes import MeshLibrary
 from .opening import unpack_model
@@ -46,7 +47,7 @@ from .plan_panel import PlanPanel
 from .scene import SceneView, collision_legend, framing
 from .selection import Selection, all_selections
 from .session import Change, EditSession
-from .snapping import MODES, FeatureCache, pick_surface, snap_hit
+from .snapping import MODES, FeatureCache, pick_surface, snap_free_point, snap_hit
 from .study_panel import StudyPanel
 from .tree import ModelTree
 
@@ -391,6 +392,31 @@ class Studio:
             "place: snap to", MODES, initial_value="surface",
             hint="the clicked point goes to the nearest such feature within 5 % of the clicked "
                  "part's size (facet, part, planes and quarter chord: those of the part clicked)")
+        self._snap_drops = gui.add_checkbox(
+            "snap gizmo drops too", False,
+            hint="at the end of a drag the origin goes to the nearest feature of the kind above "
+                 "(vertex, edge midpoint, facet centre, part centre, any feature), if one is "
+                 "within 5 % of its mesh's size; the drag stays one undo step")
+        self.gizmo.on_drag_end = self._snap_drop
+
+    def _snap_drop(self, selection: Selection, merge_key: str) -> None:
+        """Move a dropped origin onto the nearest feature (same undo step as the drag)."""
+        if not self._snap_drops.value:
+            return
+        with self.session.lock:
+            target = selection.resolve(self.session.doc)
+            if target is None or isinstance(target, Link):
+                return
+            X_WP = self.view.X_WL[commands.parent_of(self.session, selection)]
+            p_W = X_WP[:3, :3] @ np.asarray(target.origin.xyz) + X_WP[:3, 3]
+            snap = snap_free_point(p_W, str(self._snap_mode.value), self.view.visual_meshes_L,
+                                   self.view.X_WL, self._features)
+            if snap is None:
+                return
+            p_P = X_WP[:3, :3].T @ (snap.point_W - X_WP[:3, 3])
+            commands.set_origin(self.session, selection,
+                                Origin(tidy(p_P, digits=6), target.origin.rpy), merge_key)
+        self.notify("Snapped", f"{selection.label} to the {snap.describe()}")
 
     def _scene_clicked(self, event: viser.SceneClickEvent) -> None:
         if not self.placing or self.selection is None:

@@ -43,6 +43,8 @@ class SelectionGizmo:
         self.on_refused = on_refused
         self.scale_m = scale_m
         self.snap_m = 0.0
+        #: Called with the selection and the drag's undo merge key when a drag ends.
+        self.on_drag_end: Callable[[Selection, str], None] | None = None
         self.selection: Selection | None = None
         self._handle: viser.TransformControlsHandle | None = None
         self._rotates = False
@@ -97,6 +99,8 @@ class SelectionGizmo:
             self._gesture = f"gizmo-{next(self._gestures)}"
         try:
             self.moved(event.target.position, event.target.wxyz, self._gesture)
+            if event.phase == "end" and self.on_drag_end is not None and self.selection:
+                self.on_drag_end(self.selection, self._gesture)
         except ModelError as err:
             self.on_refused(str(err), event.client)
 

@@ -38,6 +38,9 @@ from .meshes import Hit
 MODES = ("surface", "vertex", "edge midpoint", "facet centre", "part centre",
          "part mid-plane (y)", "symmetry plane (y = 0)", "quarter chord (wing)", "any feature")
 
+#: The modes a point off the surface (a gizmo's drop) can snap with; "any feature" is the others.
+FREE_POINT_MODES = ("vertex", "edge midpoint", "facet centre", "part centre", "any feature")
+
 #: The snap tolerance as a fraction of the diagonal of the hit part's bounding box.
 TOLERANCE_FRACTION = 0.05
 
@@ -169,6 +172,19 @@ class Features:
         np.maximum.at(hi, self.face_part, triangles.max(axis=1))
         return np.stack([lo, hi], axis=1)
 
+    def points(self, kind: str) -> np.ndarray:
+        """Every feature point of one kind of :data:`FREE_POINT_MODES` (the facets: those of
+        several faces)."""
+        if kind == "vertex":
+            return self.vertices
+        if kind == "edge midpoint":
+            return self.edge_midpoints
+        if kind == "facet centre":
+            return self.facet_centres[self.facet_faces > 1]
+        if kind == "part centre":
+            return self.part_bounds.mean(axis=1)
+        raise ValueError(f"snap mode {kind!r}: not a kind of feature point")
+
     def part_faces(self, part: int) -> np.ndarray:
         """The face indices of one part."""
         return np.flatnonzero(self.face_part == part)
@@ -283,6 +299,36 @@ def snap_hit(hit: SurfaceHit, mode: str, features: Features, X_WL: Mapping[str, 
         if best is not None:
             return snapped(*best)
     return snapped("surface", p)
+
+
+def snap_free_point(p_W: np.ndarray, mode: str, meshes_L: Mapping[str, Sequence[trimesh.Trimesh]],
+                    X_WL: Mapping[str, np.ndarray], cache: FeatureCache) -> Snap | None:
+    """The feature of kind ``mode`` nearest a point off the surface (a gizmo's drop, world
+    coordinates) over every visual mesh, within :data:`TOLERANCE_FRACTION` of the diagonal of
+    the mesh that holds it; ``None`` when there is none, or for a mode that needs a click on a
+    surface (see :data:`FREE_POINT_MODES`). The snap's ``hit`` has no face: its normal is zero
+    and its distance the one from ``p_W`` to the feature."""
+    if mode not in FREE_POINT_MODES:
+        return None
+    best: Snap | None = None
+    for link, meshes in meshes_L.items():
+        R_WL, p_WL = X_WL[link][:3, :3], X_WL[link][:3, 3]
+        p_L = R_WL.T @ (np.asarray(p_W, dtype=float) - p_WL)
+        for mesh in meshes:
+            features = cache.features(mesh)
+            lo, hi = mesh.bounds
+            tolerance = TOLERANCE_FRACTION * float(np.linalg.norm(hi - lo))
+            kinds = FREE_POINT_MODES[:-1] if mode == "any feature" else (mode,)
+            found = _nearest(p_L, {kind: features.points(kind) for kind in kinds}, tolerance)
+            if found is None:
+                continue
+            kind, q_L = found
+            distance = float(np.linalg.norm(q_L - p_L))
+            if best is None or distance < best.hit.distance_m:
+                name = str(mesh.metadata.get("name") or f"link {link}'s mesh")
+                best = Snap(kind, name, Hit(link, R_WL @ q_L + p_WL, np.zeros(3), distance),
+                            tolerance)
+    return best
 
 
 def quarter_chord_L(features: Features, part: int, y_m: float) -> tuple[np.ndarray, float] | None:
