@@ -48,6 +48,7 @@ def test_place_a_wing_origin_on_the_leading_edges_midpoint(
     page = open_studio(browser, server.url + camera.query())
     page.get_by_label("element").click()
     page.get_by_role("option", name=f"force element {WING}", exact=True).click()
+    page.get_by_text("Snapping", exact=True).click()
     page.get_by_label("place: snap to").click()
     page.get_by_role("option", name="edge midpoint", exact=True).click()
     show_tab(page, "File")

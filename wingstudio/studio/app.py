@@ -208,9 +208,10 @@ class Studio:
         self._add_shortcuts(gui)
         self._place = gui.add_button("Place on mesh", hint="then click the model's surface")
         self._place.on_click(self._toggle_place)
-        self._build_snap_control(gui)
-        snap = gui.add_number("gizmo snap (m, 0 = off)", 0.0, min=0.0, step=0.001)
-        snap.on_update(lambda e: setattr(self.gizmo, "snap_m", float(snap.value)))
+        with gui.add_folder("Snapping", expand_by_default=False):   # folded: the inspector
+            self._build_snap_control(gui)                           # stays on screen
+            snap = gui.add_number("gizmo snap (m, 0 = off)", 0.0, min=0.0, step=0.001)
+            snap.on_update(lambda e: setattr(self.gizmo, "snap_m", float(snap.value)))
 
     def _build_document_panel(self, gui: viser.GuiApi) -> None:
         doc = self.session.doc
