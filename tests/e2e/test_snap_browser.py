@@ -10,6 +10,7 @@ link's frame, to the micrometre the placement rounds to) as the wing's origin, i
 from __future__ import annotations
 
 import re
+import time
 
 import numpy as np
 import pytest
@@ -26,6 +27,14 @@ GLIDER = ROOT / "sample_models" / "glider" / "glider.urdf"
 WING = "wing_force"
 
 
+def _leading_edge_midpoint(vertices_L: np.ndarray) -> np.ndarray:
+    """The middle of a straight wing's leading edge: its largest x, mid-span, the edge's height."""
+    x_le = float(vertices_L[:, 0].max())
+    leading = vertices_L[np.isclose(vertices_L[:, 0], x_le, atol=1e-7)]
+    return np.array([x_le, (vertices_L[:, 1].min() + vertices_L[:, 1].max()) / 2,
+                     (leading[:, 2].min() + leading[:, 2].max()) / 2])
+
+
 def test_place_a_wing_origin_on_the_leading_edges_midpoint(
         browser, model_copy, start_server, shot) -> None:
     model = model_copy(GLIDER)
@@ -34,10 +43,8 @@ def test_place_a_wing_origin_on_the_leading_edges_midpoint(
     visual = opened.link(wing.parent).visuals[0]
     assert visual.origin.matrix() == pytest.approx(np.eye(4))
     vertices_L = trimesh.load(model.parent / visual.geometry.filename, force="mesh").vertices
-    x_le = float(vertices_L[:, 0].max())
-    leading = vertices_L[np.isclose(vertices_L[:, 0], x_le, atol=1e-7)]
-    expected_L = np.array([x_le, (vertices_L[:, 1].min() + vertices_L[:, 1].max()) / 2,
-                           (leading[:, 2].min() + leading[:, 2].max()) / 2])
+    expected_L = _leading_edge_midpoint(vertices_L)
+    x_le = expected_L[0]
 
     X_WL, _ = scene_geometry(model)
     X = X_WL[wing.parent]
@@ -68,4 +75,49 @@ def test_place_a_wing_origin_on_the_leading_edges_midpoint(
     page.get_by_role("button", name="Undo").click()
     wait_until(lambda: server_doc(model).to_string() == opened.to_string(), 30,
                "one undo to give the opened model back")
+    page.close()
+
+
+def test_a_gizmo_drop_snaps_to_the_leading_edges_midpoint(browser, model_copy, start_server, shot) -> None:
+    # With *snap gizmo drops too* and *edge midpoint*, a drag of the wing's origin (at its quarter
+    # chord) about 3 cm forward along its x arrow, within 5 % of the wing's size of the leading
+    # edge's midpoint, ends on it; one Undo takes back drag and snap alike.
+    model = model_copy(GLIDER)
+    opened = Document.load(model)
+    wing = opened.force_element(WING)
+    visual = opened.link(wing.parent).visuals[0]
+    expected_L = _leading_edge_midpoint(np.asarray(
+        trimesh.load(model.parent / visual.geometry.filename, force="mesh").vertices, dtype=float))
+    X_WL, scale_m = scene_geometry(model)
+    X_WE = X_WL[wing.parent] @ wing.origin.matrix()
+    p_origin_W = X_WE[:3, 3]
+    camera = Camera(position=p_origin_W + [0.05, 0.0, 0.9], look_at=p_origin_W)
+    server = start_server(model)
+    page = open_studio(browser, server.url + camera.query())
+    page.get_by_label("element").click()
+    page.get_by_role("option", name=f"force element {WING}", exact=True).click()
+    page.get_by_text(f"wing {WING}").first.wait_for(timeout=30_000)
+    page.get_by_text("Snapping", exact=True).click()
+    page.get_by_label("place: snap to").click()
+    page.get_by_role("option", name="edge midpoint", exact=True).click()
+    page.get_by_label("snap gizmo drops too").check()
+    time.sleep(1.0)
+    gizmo_scale = 0.25 * scale_m
+    arrow_W = X_WE[:3, :3] @ [1.0, 0.0, 0.0]
+    grab = camera.project(p_origin_W + 0.45 * gizmo_scale * arrow_W, page)
+    ahead = camera.project(p_origin_W + (0.45 * gizmo_scale + 0.05) * arrow_W, page)
+    direction = np.subtract(ahead, grab) / np.linalg.norm(np.subtract(ahead, grab))
+    page.mouse.move(*grab)
+    page.mouse.down()
+    for step in range(1, 6):
+        page.mouse.move(*(np.asarray(grab) + direction * 4 * step))
+        time.sleep(0.05)
+    page.mouse.up()
+    page.get_by_text(re.compile(r"to the edge midpoint of wing\.stl")).wait_for(timeout=30_000)
+    placed = np.asarray(server_doc(model).force_element(WING).origin.xyz)
+    np.testing.assert_allclose(placed, expected_L, atol=1e-6, rtol=0)
+    shot(page, "gizmo-drop-snapped-to-the-leading-edge")
+    page.get_by_role("button", name="Undo").click()
+    wait_until(lambda: server_doc(model).to_string() == opened.to_string(), 30,
+               "one undo to take back the drag and its snap")
     page.close()
