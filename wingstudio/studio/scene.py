@@ -105,7 +105,8 @@ class SceneView:
         return self._drawn[name].handle
 
     def meshes_W(self) -> list[tuple[str, trimesh.Trimesh]]:
-        """The visual meshes in world coordinates, for picking."""
+        """The visual meshes in world coordinates (framing, the plan's ghosts; picking casts on
+        ``visual_meshes_L`` in the link frames, see ``snapping.pick_surface``)."""
         out = []
         for link, meshes in self.visual_meshes_L.items():
             for mesh in meshes:
