@@ -1,15 +1,14 @@
-"""Visual meshes: loading through the document's reference resolution, picking, mass properties.
+"""Visual meshes: loading through the document's reference resolution, mass properties (picking
+and snapping: ``snapping``; box fitting: ``wingstudio.model.solids``).
 
 Example::
 
     library = MeshLibrary()
     mesh, problem = library.load(doc, visual)      # trimesh in the visual's frame, or a Problem
-    hit = pick_point(ray_origin_W, ray_direction_W, world_meshes)
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import cast
@@ -64,29 +63,6 @@ class MeshLibrary:
         return self._cache[key], None
 
 
-def pick_point(
-    ray_origin_W: Sequence[float],
-    ray_direction_W: Sequence[float],
-    meshes_W: Sequence[tuple[str, trimesh.Trimesh]],
-) -> Hit | None:
-    """The nearest intersection of a ray with any of ``meshes_W`` (pairs of link name and mesh
-    in world coordinates), or ``None`` when the ray misses them all."""
-    origin = np.asarray(ray_origin_W, dtype=float)
-    direction = np.asarray(ray_direction_W, dtype=float)
-    direction = direction / np.linalg.norm(direction)
-    best: Hit | None = None
-    for link, mesh in meshes_W:
-        locations, _, faces = mesh.ray.intersects_location(
-            origin[None, :], direction[None, :], multiple_hits=False
-        )
-        for point, face in zip(locations, faces, strict=True):
-            distance = float(np.dot(point - origin, direction))
-            if distance >= 0 and (best is None or distance < best.distance_m):
-                normal = mesh.face_normals[face]
-                if np.dot(normal, direction) > 0:
-                    normal = -normal
-                best = Hit(link, point, normal, distance)
-    return best
 
 
 def mesh_mass_properties(doc: Document, link: str, density_kg_m3: float,
