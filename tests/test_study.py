@@ -304,7 +304,9 @@ def test_a_killed_worker_loses_no_finished_run_and_resume_runs_only_the_rest(tmp
     def kill_the_busy_worker(progress) -> None:
         if not finished_before_kill:
             finished_before_kill.extend(read_results(study.results_path))
-            (busy_pid,) = progress.busy                 # the other worker, in the middle of a run
+            # the other worker, in the middle of a run (the one that sent this row is already on
+            # its next variant)
+            (busy_pid,) = set(progress.busy) - {progress.last["worker"]}
             os.kill(busy_pid, signal.SIGKILL)
 
     report = run_study(study, on_progress=kill_the_busy_worker)

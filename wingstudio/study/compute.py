@@ -98,11 +98,13 @@ class VariantRunner:
         variables: ``[(name, [target texts], offset)]`` in the study's order.
         run: the study's run settings (``Study.run``).
         table_options: ``build_table`` options (for example ``{"xfoil": False}``).
+        warm: import the physics at once (:meth:`warm`): a Ray worker does it as it starts,
+            while the driver is still preparing; its seconds are in ``warm_s``.
     """
 
     def __init__(self, model_text: str, base_dir: str, model_name: str,
                  variables: list[tuple[str, list[str], bool]], run: dict[str, Any],
-                 table_options: dict[str, Any] | None = None) -> None:
+                 table_options: dict[str, Any] | None = None, *, warm: bool = False) -> None:
         self.base_dir = base_folder(base_dir)
         self.model_path = self.base_dir / model_name
         self.model_text = model_text
@@ -117,16 +119,27 @@ class VariantRunner:
         self._configs: dict[str, Any] = {}
         self._sims: dict[bool, tuple[str, Any, Any]] = {}
         self.pid = os.getpid()
+        self.warm_s = self.warm() if warm else 0.0
 
     def _document(self) -> Document:
         return Document.from_string(self.model_text, base_dir=self.base_dir, path=self.model_path)
 
-    def ping(self) -> int:
-        """Import the physics layers now (so a worker's first variant costs what the others do)
-        and return the worker's process id: the runner waits for every worker's ping."""
+    @staticmethod
+    def warm() -> float:
+        """Import what every run needs (the flight layer with dynamics and aero, the compiled
+        kernel with numba) and return the seconds it took. What is left for a worker's first
+        variant is its own set-up: the configuration analysis and tables from the disk caches,
+        the DART world, numba's cached machine code."""
+        start = time.perf_counter()
+        import wingstudio.dynamics.kernel  # noqa: F401 - numba, the per-step pass
         import wingstudio.flight  # noqa: F401 - imports dynamics and aero too
 
-        return self.pid
+        return time.perf_counter() - start
+
+    def ping(self) -> tuple[int, float]:
+        """The worker's process id and the seconds its :meth:`warm` took (the runner learns the
+        process of each worker from it)."""
+        return self.pid, self.warm_s
 
     # --- one variant --------------------------------------------------------------------------
 

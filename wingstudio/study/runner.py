@@ -1,13 +1,14 @@
 """Run a study's variants on Ray (or in this process), streaming rows back as they finish.
 
 Each Ray worker is an actor holding one :class:`~wingstudio.study.compute.VariantRunner`, so its
-process imports WingStudio once and reuses tables and simulations across the variants it runs;
-every variant is one actor call that edits a copy of the document. On this machine the distinct
-wing tables the study needs are first built here, once each, into the shared content-addressed
-cache (so two workers never build the same new wing at once). Every worker is started
-(WingStudio imported) before the first variant; at most one call per worker is in flight, so a
-killed worker loses only the run it was on: that row is recorded as ``lost``
-with the reason, the worker is replaced, and the study goes on. Rows already finished in the
+process imports WingStudio once (as soon as it starts) and reuses tables and simulations across
+the variants it runs; every variant is one actor call that edits a copy of the document. On this
+machine the distinct wing tables the study needs are first built here, once each, into the
+shared content-addressed cache (so two workers never build the same new wing at once), in a
+thread while ``ray.init`` starts Ray. A worker holds at most two calls, the variant it runs and
+the next (so it never waits for the driver between two), and a killed worker loses only the run
+it was on: that row is recorded as ``lost`` with the reason, the call queued behind it goes back
+to the queue, a new worker takes its place, and the study goes on. Rows already finished in the
 results (or its journal) are skipped: rerunning a study resumes it.
 
 Local Ray by default (``ray.init`` on this machine, all cores); ``address`` (``ray://HOST:10001``
@@ -17,8 +18,11 @@ model's folder as the job's ``working_dir`` and this package as a ``py_module``.
 
 from __future__ import annotations
 
+import math
 import os
+import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -58,6 +62,12 @@ class StudyReport:
     elapsed_s: float
     workers: int
     prebuilt: dict[str, int] = field(default_factory=lambda: {"distinct": 0, "built": 0})
+    timings: dict[str, float] = field(default_factory=dict)
+    """Where the start-up went, seconds from the start of :func:`run_study`:
+    ``ray_s`` Ray up, ``prepared_s`` the driver's preparation done (the tables prebuilt, in a
+    thread meanwhile; local Ray only), ``workers_s`` every worker started and warm (``warm_s`` of them its
+    imports); ``dispatch_cpu_s`` this process's CPU time while it dispatched. In this process
+    (``local``): ``warm_s`` and ``workers_s`` only."""
 
     def count(self, status: str) -> int:
         return sum(r.get("status") == status for r in self.rows)
@@ -103,6 +113,7 @@ def run_study(study: Study, *, address: str | None = None, max_parallel: int | N
     rows = list(existing)
     journal = Journal(study.results_path)
     start = time.perf_counter()
+    timings: dict[str, float] = {}
 
     def finished(row: dict[str, Any], notify: bool = True) -> None:
         journal.append(row)
@@ -119,15 +130,15 @@ def run_study(study: Study, *, address: str | None = None, max_parallel: int | N
         if local:
             from .compute import VariantRunner
 
-            runner = VariantRunner(*_runner_args(study, table_options))
+            runner = VariantRunner(*_runner_args(study, table_options), warm=True)
+            timings.update(warm_s=runner.warm_s, workers_s=time.perf_counter() - start)
             for run_id, key, values in todo:
                 progress.running = 1
                 finished(runner.run_variant(run_id, key, values))
             progress.running = 0
         elif todo:
-            if not (address or os.environ.get("RAY_ADDRESS")):  # workers share this machine's cache
-                prebuilt = prebuild_tables(study, todo, table_options)
-            workers = _run_on_ray(study, todo, address, max_parallel, table_options, progress, finished)
+            workers, prebuilt = _run_on_ray(study, todo, address, max_parallel, table_options, progress,
+                                            finished, timings, start)
     finally:
         journal.close()
         clean = [{k: v for k, v in r.items() if k != "_now"} for r in rows]
@@ -137,7 +148,7 @@ def run_study(study: Study, *, address: str | None = None, max_parallel: int | N
     for r in merged:
         r["_now"] = int(r["run"]) in now
     return StudyReport(target, merged, len(now), progress.skipped, time.perf_counter() - start, workers,
-                       prebuilt)
+                       prebuilt, timings)
 
 
 def prebuild_tables(study: Study, todo: list[tuple[int, str, dict[str, Any]]],
@@ -168,7 +179,14 @@ def prebuild_tables(study: Study, todo: list[tuple[int, str, dict[str, Any]]],
 
 
 def connect(address: str | None, model_dir: Path, num_cpus: int | None = None) -> None:
-    """Start or join Ray (see the module docstring); a Ray already initialised is used as it is."""
+    """Start or join Ray (see the module docstring); a Ray already initialised is used as it is.
+
+    Local Ray starts without its dashboard and without forwarding the workers' output to this
+    process. What is left of ``ray.init`` (2–3 s on 2 cores) is Ray starting its own processes
+    (GCS, raylet, its two agents, the log and autoscaler monitors, one idle worker per CPU, which
+    become the study's workers); ``ray.init`` offers no option that shortens it (a smaller object
+    store or no pre-started workers measured no faster), so :func:`run_study` overlaps it with
+    the driver's own preparation."""
     import ray
 
     if ray.is_initialized():
@@ -184,55 +202,168 @@ def connect(address: str | None, model_dir: Path, num_cpus: int | None = None) -
         ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
 
 
-def _run_on_ray(study: Study, todo: list[tuple[int, str, dict[str, Any]]], address: str | None,
-                max_parallel: int | None, table_options: dict[str, Any] | None, progress: Progress,
-                finished: Callable[..., None]) -> int:
-    import ray
-    from ray.exceptions import RayActorError, RayError
+class _Background:
+    """A function run in a daemon thread (so a Ctrl-C of the driver does not wait for it)."""
 
+    def __init__(self, fn: Callable[..., Any], *args: Any) -> None:
+        self._result: Any = None
+        self._error: BaseException | None = None
+        self.ended_s = math.nan  # perf_counter when fn returned
+        self._thread = threading.Thread(target=self._run, args=(fn, *args), daemon=True)
+        self._thread.start()
+
+    def _run(self, fn: Callable[..., Any], *args: Any) -> None:
+        try:
+            self._result = fn(*args)
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the caller's thread by result()
+            self._error = exc
+        self.ended_s = time.perf_counter()
+
+    def result(self) -> Any:
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._result
+
+
+Item = tuple[int, str, dict[str, Any]]
+
+
+@dataclass(eq=False)
+class _Worker:
+    """One Ray actor and the calls the driver has given it, oldest (the running one) first."""
+
+    actor: Any
+    ping: Any  # the reference of its ping until it has answered
+    pid: int | None = None
+    calls: list[tuple[Any, Item]] = field(default_factory=list)
+
+
+def _run_on_ray(study: Study, todo: list[Item], address: str | None, max_parallel: int | None,
+                table_options: dict[str, Any] | None, progress: Progress, finished: Callable[..., None],
+                timings: dict[str, float], t0: float) -> tuple[int, dict[str, int]]:
+    """Start (or join) Ray and its workers while this process prepares, then dispatch.
+
+    On this machine the driver's preparation (:func:`prebuild_tables`) runs in a thread while
+    ``ray.init`` waits for Ray's processes, and every worker starts importing the physics as
+    soon as Ray is up. Each worker then always has up to :data:`CALLS_IN_FLIGHT` calls: the one
+    it runs and the next, so it never waits for the driver between two variants."""
+    import ray
+
+    cluster = bool(address or os.environ.get("RAY_ADDRESS"))
+    preparing = None if cluster else _Background(prebuild_tables, study, todo, table_options)
+    connect(address, study.model_path.parent)
+    timings["ray_s"] = time.perf_counter() - t0
     from .compute import VariantRunner
 
-    connect(address, study.model_path.parent)
     cpus = int(ray.cluster_resources().get("CPU", 1))
     n = max(1, min(max_parallel or cpus, len(todo)))
     actor_class = ray.remote(num_cpus=1, max_restarts=0)(VariantRunner)
     args = _runner_args(study, table_options)
-    queue = list(todo)
-    busy: dict[Any, tuple[Any, tuple[int, str, dict[str, Any]]]] = {}
-    idle = [actor_class.remote(*args) for _ in range(n)]
-    # every worker up (the physics imported) before the first variant, so all start together
-    pids: dict[Any, int] = dict(zip(idle, ray.get([a.ping.remote() for a in idle]), strict=True))  # type: ignore[attr-defined]  # ray: the actor handle's stub types its methods as plain callables, without the .remote Ray adds
+
+    def start_worker() -> _Worker:
+        actor = actor_class.remote(*args, warm=True)
+        return _Worker(actor, actor.ping.remote())  # type: ignore[attr-defined]  # ray: the actor handle's stub types its methods as plain callables, without the .remote Ray adds
+
+    workers = [start_worker() for _ in range(n)]
+    prebuilt = {"distinct": 0, "built": 0}
+    if preparing is not None:
+        prebuilt = preparing.result()
+        timings["prepared_s"] = preparing.ended_s - t0
+    _dispatch(ray, workers, list(todo), start_worker, progress, finished, timings, t0)
+    return n, prebuilt
+
+
+CALLS_IN_FLIGHT = 2
+"""Calls a worker holds at most: the variant it runs and the next one, queued in the worker, so
+that it goes on while the driver records the row it just sent. A killed worker loses only the
+running one; the queued one had not started and goes back to the queue."""
+
+
+def _dispatch(ray: Any, workers: list[_Worker], todo: list[Item], start_worker: Callable[[], _Worker],
+              progress: Progress, finished: Callable[..., None], timings: dict[str, float],
+              t0: float) -> None:
+    """Give the workers the pending variants and record each row as it comes back (see
+    :data:`CALLS_IN_FLIGHT`); a dead worker's running variant is a ``lost`` row and a new worker
+    takes its place. Near the end every worker holds one call only, so the last variants go to
+    whichever worker is free first."""
+    from ray.exceptions import RayActorError, RayError
+
+    queue = deque(todo)
+    owner: dict[Any, _Worker] = {}
+
+    def feed(w: _Worker) -> None:
+        depth = CALLS_IN_FLIGHT if len(queue) >= len(workers) else 1
+        while queue and len(w.calls) < depth:
+            item = queue.popleft()
+            ref = w.actor.run_variant.remote(*item)
+            w.calls.append((ref, item))
+            owner[ref] = w
+
+    def answered(w: _Worker) -> None:
+        w.pid, warm_s = ray.get(w.ping)
+        w.ping = None
+        timings.setdefault("warm_s", warm_s)
+
+    for w in workers:
+        feed(w)
+    # every worker's process id before the first row (progress.busy names them); the workers
+    # meanwhile go on with their first variants
+    ray.wait([w.ping for w in workers], num_returns=len(workers))
+    for w in workers:
+        answered(w)
+    timings["workers_s"] = time.perf_counter() - t0
+    cpu = time.process_time()
     try:
-        while queue or busy:
-            while idle and queue:
-                actor = idle.pop()
-                item = queue.pop(0)
-                busy[actor.run_variant.remote(*item)] = (actor, item)  # type: ignore[attr-defined]  # ray: the actor handle's stub types its methods as plain callables, without the .remote Ray adds
-                if actor in pids:
-                    progress.busy[pids[actor]] = item[0]
-            progress.running = len(busy)
-            ready, _ = ray.wait(list(busy), num_returns=1)
-            ref = ready[0]
-            actor, (run_id, key, values) = busy.pop(ref)
-            progress.busy.pop(pids.get(actor, -1), None)
-            try:
-                row = ray.get(ref)
-                pids[actor] = row["worker"]
-                idle.append(actor)
-            except RayActorError as exc:
-                row = _lost(run_id, key, values, f"worker died: {_first_line(exc)}", pids.get(actor))
-                idle.append(actor_class.remote(*args))  # it starts while the others go on
-            except RayError as exc:
-                row = _lost(run_id, key, values, f"Ray: {_first_line(exc)}", pids.get(actor))
-                idle.append(actor)
-            progress.running = len(busy)
-            finished(row)
+        while queue or any(w.calls for w in workers):
+            for w in workers:
+                feed(w)
+            _show_busy(progress, workers)
+            waiting = [w.ping for w in workers if w.ping is not None] + list(owner)
+            ray.wait(waiting, num_returns=1)
+            ready = set(ray.wait(waiting, num_returns=len(waiting), timeout=0)[0])
+            for w in list(workers):
+                if w.ping in ready:
+                    answered(w)
+                for ref, item in [c for c in w.calls if c[0] in ready]:
+                    try:
+                        row = ray.get(ref)
+                    except RayActorError as exc:
+                        workers[workers.index(w)] = _replace(w, exc, queue, owner, start_worker, finished)
+                        break
+                    except RayError as exc:  # this call failed in Ray; the worker lives on
+                        row = _lost(*item, f"Ray: {_first_line(exc)}", w.pid)
+                    w.calls.remove((ref, item))
+                    del owner[ref]
+                    w.pid = row.get("worker", w.pid)
+                    _show_busy(progress, workers)
+                    finished(row)
     finally:
-        for actor, (run_id, key, values) in busy.values():
-            finished(_lost(run_id, key, values, "stopped before it finished", pids.get(actor)), notify=False)
-        for actor in idle + [a for a, _ in busy.values()]:
-            ray.kill(actor)
-    return n
+        timings["dispatch_cpu_s"] = time.process_time() - cpu
+        for w in workers:
+            if w.calls:
+                (_, item), *_ = w.calls
+                finished(_lost(*item, "stopped before it finished", w.pid), notify=False)
+            ray.kill(w.actor)
+
+
+def _show_busy(progress: Progress, workers: list[_Worker]) -> None:
+    """Each busy worker's process and the run it is on (the oldest of its calls)."""
+    progress.busy = {w.pid: w.calls[0][1][0] for w in workers if w.calls and w.pid is not None}
+    progress.running = sum(bool(w.calls) for w in workers)
+
+
+def _replace(dead: _Worker, exc: BaseException, queue: deque[Item], owner: dict[Any, _Worker],
+             start_worker: Callable[[], _Worker], finished: Callable[..., None]) -> _Worker:
+    """The worker died: the oldest of its calls was running (a ``lost`` row), the others had not
+    started (back to the front of the queue). Returns the worker that takes its place."""
+    (_, running), *waiting = dead.calls
+    for ref, _ in dead.calls:
+        del owner[ref]
+    queue.extendleft(item for _, item in reversed(waiting))
+    dead.calls = []
+    finished(_lost(*running, f"worker died: {_first_line(exc)}", dead.pid))
+    return start_worker()
 
 
 def _lost(run_id: int, key: str, values: dict[str, Any], reason: str, worker: int | None = None
