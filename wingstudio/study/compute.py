@@ -127,13 +127,17 @@ class VariantRunner:
     @staticmethod
     def warm() -> float:
         """Import what every run needs (the flight layer with dynamics and aero, the compiled
-        kernel with numba) and return the seconds it took. What is left for a worker's first
-        variant is its own set-up: the configuration analysis and tables from the disk caches,
-        the DART world, numba's cached machine code."""
+        kernel with numba) and start numba's compiler context, and return the seconds it took.
+        numba sets that context up on the first compiled call of a process, even of code read
+        from its disk cache (0.25–0.4 s here): one call of the kernel's divergence check, which
+        has no side effect, does it now. What is left for a worker's first variant is its own
+        set-up: the configuration analysis and tables from the disk caches, the DART world, the
+        per-step pass's cached machine code."""
         start = time.perf_counter()
-        import wingstudio.dynamics.kernel  # noqa: F401 - numba, the per-step pass
         import wingstudio.flight  # noqa: F401 - imports dynamics and aero too
+        from wingstudio.dynamics import kernel
 
+        kernel.within_limits(np.zeros(1), np.ones(1))
         return time.perf_counter() - start
 
     def ping(self) -> tuple[int, float]:
