@@ -31,15 +31,19 @@ def journal_path(results: Path) -> Path:
 
 
 class Journal:
-    """Append-only JSON lines, one finished row each, synced to disk as it is written."""
+    """Append-only JSON lines, one finished row each, synced to disk as they are written."""
 
     def __init__(self, results: Path) -> None:
         self.path = journal_path(results)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = self.path.open("a", encoding="utf-8")
 
-    def append(self, row: dict[str, Any]) -> None:
-        self._file.write(json.dumps(row, default=_json_default) + "\n")
+    def append(self, *rows: dict[str, Any]) -> None:
+        """Write the rows and sync the file once (the rows that came back together cost one
+        ``fsync``, 10 ms on this machine's disk)."""
+        if not rows:
+            return
+        self._file.write("".join(json.dumps(row, default=_json_default) + "\n" for row in rows))
         self._file.flush()
         os.fsync(self._file.fileno())
 

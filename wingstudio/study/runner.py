@@ -115,14 +115,16 @@ def run_study(study: Study, *, address: str | None = None, max_parallel: int | N
     start = time.perf_counter()
     timings: dict[str, float] = {}
 
-    def finished(row: dict[str, Any], notify: bool = True) -> None:
-        journal.append(row)
-        rows.append({**row, "_now": True})
-        key = {"ok": "done", "failed": "failed"}.get(row["status"], "lost")
-        setattr(progress, key, getattr(progress, key) + 1)
-        progress.last = row
-        if notify and on_progress is not None:
-            on_progress(progress)
+    def finished(*batch: dict[str, Any], notify: bool = True) -> None:
+        """Journal the rows (synced to disk once for all), keep them, then count and show each."""
+        journal.append(*batch)
+        rows.extend({**row, "_now": True} for row in batch)
+        for row in batch:
+            key = {"ok": "done", "failed": "failed"}.get(row["status"], "lost")
+            setattr(progress, key, getattr(progress, key) + 1)
+            progress.last = row
+            if notify and on_progress is not None:
+                on_progress(progress)
 
     workers = 1
     prebuilt = {"distinct": 0, "built": 0}
@@ -322,22 +324,29 @@ def _dispatch(ray: Any, workers: list[_Worker], todo: list[Item], start_worker: 
             waiting = [w.ping for w in workers if w.ping is not None] + list(owner)
             ray.wait(waiting, num_returns=1)
             ready = set(ray.wait(waiting, num_returns=len(waiting), timeout=0)[0])
-            for w in list(workers):
-                if w.ping in ready:
-                    answered(w)
-                for ref, item in [c for c in w.calls if c[0] in ready]:
-                    try:
-                        row = ray.get(ref)
-                    except RayActorError as exc:
-                        workers[workers.index(w)] = _replace(w, exc, queue, owner, start_worker, finished)
-                        break
-                    except RayError as exc:  # this call failed in Ray; the worker lives on
-                        row = _lost(*item, f"Ray: {_first_line(exc)}", w.pid)
-                    w.calls.remove((ref, item))
-                    del owner[ref]
-                    w.pid = row.get("worker", w.pid)
-                    _show_busy(progress, workers)
-                    finished(row)
+            batch: list[dict[str, Any]] = []  # every row that came back: journaled with one sync
+            try:
+                for w in list(workers):
+                    if w.ping in ready:
+                        answered(w)
+                    for ref, item in [c for c in w.calls if c[0] in ready]:
+                        try:
+                            row = ray.get(ref)
+                        except RayActorError as exc:
+                            workers[workers.index(w)], lost = _replace(w, exc, queue, owner, start_worker)
+                            batch.append(lost)
+                            break
+                        except RayError as exc:  # this call failed in Ray; the worker lives on
+                            row = _lost(*item, f"Ray: {_first_line(exc)}", w.pid)
+                        w.calls.remove((ref, item))
+                        del owner[ref]
+                        w.pid = row.get("worker", w.pid)
+                        batch.append(row)
+                for w in workers:  # their next calls go out before this process writes
+                    feed(w)
+            finally:
+                _show_busy(progress, workers)
+                finished(*batch)
     finally:
         timings["dispatch_cpu_s"] = time.process_time() - cpu
         for w in workers:
@@ -354,16 +363,16 @@ def _show_busy(progress: Progress, workers: list[_Worker]) -> None:
 
 
 def _replace(dead: _Worker, exc: BaseException, queue: deque[Item], owner: dict[Any, _Worker],
-             start_worker: Callable[[], _Worker], finished: Callable[..., None]) -> _Worker:
-    """The worker died: the oldest of its calls was running (a ``lost`` row), the others had not
-    started (back to the front of the queue). Returns the worker that takes its place."""
+             start_worker: Callable[[], _Worker]) -> tuple[_Worker, dict[str, Any]]:
+    """The worker died: the oldest of its calls was running (its ``lost`` row is returned), the
+    others had not started (back to the front of the queue). Returns the worker that takes its
+    place too."""
     (_, running), *waiting = dead.calls
     for ref, _ in dead.calls:
         del owner[ref]
     queue.extendleft(item for _, item in reversed(waiting))
     dead.calls = []
-    finished(_lost(*running, f"worker died: {_first_line(exc)}", dead.pid))
-    return start_worker()
+    return start_worker(), _lost(*running, f"worker died: {_first_line(exc)}", dead.pid)
 
 
 def _lost(run_id: int, key: str, values: dict[str, Any], reason: str, worker: int | None = None
