@@ -1,8 +1,8 @@
 """Study results: one table, one row per run, in Parquet (pyarrow) or CSV where pyarrow is missing.
 
 While a study runs, every finished row is appended to a journal next to the results
-(``RESULTS.journal.jsonl``, flushed and synced before the rows are shown), so a crash, a Ctrl-C or a killed worker
-loses no finished run. :func:`write_results` folds the journal into the table at the end;
+(``RESULTS.journal.jsonl``, flushed and synced before the rows are shown), so a crash, a Ctrl-C
+or a killed worker loses no finished run. :func:`write_results` folds the journal into the table at the end;
 :func:`read_results` reads a table and any journal left beside it (resume).
 
 Columns: ``run`` (the variant's index in the design), ``key`` (digest of its values and settings),
