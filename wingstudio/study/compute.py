@@ -179,6 +179,12 @@ class VariantRunner:
                     raise RunFailure(f"{name}: the model refuses {value!r}: {why}") from None
         return doc, run
 
+    def document_key(self, values: dict[str, Any]) -> tuple[Any, ...]:
+        """The variant's values of the variables that edit the document (not the run settings):
+        variants with the same key fly the same aircraft, on the same tables."""
+        return tuple(values[name] for name, targets, _ in self.variables
+                     if any(target.edits_document for target, _ in targets))
+
     def table_specs(self, values: dict[str, Any]) -> list[Any]:
         """The configured ``WingSpec`` of every table the variant's simulation needs (none when
         its edit is refused, a profile cannot be read or no configuration analysis runs: the run

@@ -166,7 +166,12 @@ def prebuild_tables(study: Study, todo: list[tuple[int, str, dict[str, Any]]],
 
     runner = VariantRunner(*_runner_args(study, table_options))
     specs: dict[Any, None] = {}
+    aircraft: set[tuple[Any, ...]] = set()  # variants differing in run settings only share them
     for _, _, values in todo:
+        key = runner.document_key(values)
+        if key in aircraft:
+            continue
+        aircraft.add(key)
         for spec in runner.table_specs(values):
             specs.setdefault(replace(spec, name="wing"), None)
     unique = [replace(spec, name=f"wing{k}") for k, spec in enumerate(specs)]
