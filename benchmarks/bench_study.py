@@ -197,6 +197,10 @@ def main() -> None:
         med_one = statistics.median(row["elapsed_s"] for row in one.rows)
         print(f"  median run time in a worker  {med_ray * 1e3:8.0f} ms  (in one process {med_one * 1e3:.0f} "
               "ms: the machine's load moves both)")
+        cpu_ray = statistics.median(row["cpu_s"] for row in on_ray.rows)
+        cpu_one = statistics.median(row["cpu_s"] for row in one.rows)
+        print(f"  median CPU time of a run     {cpu_ray * 1e3:8.0f} ms  (in one process {cpu_one * 1e3:.0f} "
+              "ms: the work a run costs, whatever the load)")
         share_ray = sum(row["cpu_s"] for row in on_ray.rows) / sum(row["elapsed_s"] for row in on_ray.rows)
         share_one = sum(row["cpu_s"] for row in one.rows) / sum(row["elapsed_s"] for row in one.rows)
         print(f"  CPU share during runs        {share_ray:8.2f}    (of a core per worker; one process "
