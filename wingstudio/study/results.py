@@ -2,8 +2,8 @@
 
 While a study runs, every finished row is appended to a journal next to the results
 (``RESULTS.journal.jsonl``, flushed and synced before the rows are shown), so a crash, a Ctrl-C
-or a killed worker loses no finished run. :func:`write_results` folds the journal into the table at the end;
-:func:`read_results` reads a table and any journal left beside it (resume).
+or a killed worker loses no finished run. :func:`write_results` folds the journal into the table
+at the end; :func:`read_results` reads a table and any journal left beside it (resume).
 
 Columns: ``run`` (the variant's index in the design), ``key`` (digest of its values and settings),
 the variables, ``status`` (``ok``, ``failed`` with a ``reason``, or ``lost``: the worker died or the

@@ -65,8 +65,9 @@ class StudyReport:
     timings: dict[str, float] = field(default_factory=dict)
     """Where the start-up went, seconds from the start of :func:`run_study`:
     ``ray_s`` Ray up, ``prepared_s`` the driver's preparation done (the tables prebuilt, in a
-    thread meanwhile; local Ray only), ``workers_s`` every worker started and warm (``warm_s`` of them its
-    imports); ``dispatch_cpu_s`` this process's CPU time while it dispatched. In this process
+    thread meanwhile; local Ray only), ``workers_s`` every worker started and warm (``warm_s``:
+    the longest :meth:`~wingstudio.study.compute.VariantRunner.warm` of them);
+    ``dispatch_cpu_s`` this process's CPU time while it dispatched. In this process
     (``local``): ``warm_s`` and ``workers_s`` only."""
 
     def count(self, status: str) -> int:
@@ -307,21 +308,20 @@ def _dispatch(ray: Any, workers: list[_Worker], todo: list[Item], start_worker: 
             w.calls.append((ref, item))
             owner[ref] = w
 
-    def answered(w: _Worker) -> None:
+    def answered(w: _Worker) -> float:
         w.pid, warm_s = ray.get(w.ping)
         w.ping = None
-        timings.setdefault("warm_s", warm_s)
+        return float(warm_s)
 
-    for w in workers:
-        feed(w)
-    # every worker's process id before the first row (progress.busy names them); the workers
-    # meanwhile go on with their first variants
-    ray.wait([w.ping for w in workers], num_returns=len(workers))
-    for w in workers:
-        answered(w)
-    timings["workers_s"] = time.perf_counter() - t0
     cpu = time.process_time()
     try:
+        for w in workers:
+            feed(w)
+        # every worker's process id before the first row (progress.busy names them); the workers
+        # meanwhile go on with their first variants
+        ray.wait([w.ping for w in workers], num_returns=len(workers))
+        timings["warm_s"] = max(answered(w) for w in workers)
+        timings["workers_s"] = time.perf_counter() - t0
         while queue or any(w.calls for w in workers):
             for w in workers:
                 feed(w)
