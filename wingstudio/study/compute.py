@@ -98,11 +98,13 @@ class VariantRunner:
         variables: ``[(name, [target texts], offset)]`` in the study's order.
         run: the study's run settings (``Study.run``).
         table_options: ``build_table`` options (for example ``{"xfoil": False}``).
+        warm: import the physics at once (:meth:`warm`): a Ray worker does it as it starts,
+            while the driver is still preparing; its seconds are in ``warm_s``.
     """
 
     def __init__(self, model_text: str, base_dir: str, model_name: str,
                  variables: list[tuple[str, list[str], bool]], run: dict[str, Any],
-                 table_options: dict[str, Any] | None = None) -> None:
+                 table_options: dict[str, Any] | None = None, *, warm: bool = False) -> None:
         self.base_dir = base_folder(base_dir)
         self.model_path = self.base_dir / model_name
         self.model_text = model_text
@@ -117,16 +119,31 @@ class VariantRunner:
         self._configs: dict[str, Any] = {}
         self._sims: dict[bool, tuple[str, Any, Any]] = {}
         self.pid = os.getpid()
+        self.warm_s = self.warm() if warm else 0.0
 
     def _document(self) -> Document:
         return Document.from_string(self.model_text, base_dir=self.base_dir, path=self.model_path)
 
-    def ping(self) -> int:
-        """Import the physics layers now (so a worker's first variant costs what the others do)
-        and return the worker's process id: the runner waits for every worker's ping."""
+    @staticmethod
+    def warm() -> float:
+        """Import what every run needs (the flight layer with dynamics and aero, the compiled
+        kernel with numba) and start numba's compiler context, and return the seconds it took.
+        numba sets that context up on the first compiled call of a process, even of code read
+        from its disk cache (0.25–0.4 s here): one call of the kernel's divergence check, which
+        has no side effect, does it now. What is left for a worker's first variant is its own
+        set-up: the configuration analysis and tables from the disk caches, the DART world, the
+        per-step pass's cached machine code."""
+        start = time.perf_counter()
         import wingstudio.flight  # noqa: F401 - imports dynamics and aero too
+        from wingstudio.dynamics import kernel
 
-        return self.pid
+        kernel.within_limits(np.zeros(1), np.ones(1))
+        return time.perf_counter() - start
+
+    def ping(self) -> tuple[int, float]:
+        """The worker's process id and the seconds its :meth:`warm` took (the runner learns the
+        process of each worker from it)."""
+        return self.pid, self.warm_s
 
     # --- one variant --------------------------------------------------------------------------
 
@@ -161,6 +178,12 @@ class VariantRunner:
                     why = edits.model_message(exc)
                     raise RunFailure(f"{name}: the model refuses {value!r}: {why}") from None
         return doc, run
+
+    def document_key(self, values: dict[str, Any]) -> tuple[Any, ...]:
+        """The variant's values of the variables that edit the document (not the run settings):
+        variants with the same key fly the same aircraft, on the same tables."""
+        return tuple(values[name] for name, targets, _ in self.variables
+                     if any(target.edits_document for target, _ in targets))
 
     def table_specs(self, values: dict[str, Any]) -> list[Any]:
         """The configured ``WingSpec`` of every table the variant's simulation needs (none when
