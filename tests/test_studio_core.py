@@ -177,7 +177,7 @@ def test_summary_names_exactly_the_edits(plane: Path) -> None:
 def test_selection_keys_round_trip(plane: Path) -> None:
     doc = Document.load(plane)
     selections = all_selections(doc)
-    assert {s.kind for s in selections} == {"link", "collision", "force_element"}
+    assert {s.kind for s in selections} == {"link", "visual", "collision", "joint", "force_element"}
     for s in selections:
         assert Selection.parse(s.key) == s
         assert s.resolve(doc) is not None

@@ -504,9 +504,9 @@ def test_link_inspector_edits_the_joint_type_axis_and_limits_with_undo(studio_co
 def test_the_model_tree_and_the_3d_selection_follow_each_other(studio_copy) -> None:
     """The model tree lists each link nested along its joints (the root first), its visuals,
     collisions and force elements, and the joints to its children; a click on a tree button
-    selects in 3-D (the element drawn in the selected colour, the inspector on it), a click in
-    3-D marks the item's buttons in the tree, and the tree follows an added collision and an
-    undo."""
+    selects in 3-D (the element drawn in the selected colour, the inspector on it; a joint's
+    button selects the joint), a click in 3-D marks the item's buttons in the tree, and the
+    tree follows an added collision and an undo."""
     studio: Studio = studio_copy(SAMPLE_GLIDER)
     doc = studio.session.doc
     tree = studio.tree
@@ -527,10 +527,11 @@ def test_the_model_tree_and_the_3d_selection_follow_each_other(studio_copy) -> N
     assert tuple(studio.view.node("/collision/elevator/0").color) == SELECTED_RGB
     assert tree.selected_labels() == ["collision elevator #0: box"]
     tree.click("joint elevator_joint (revolute) → elevator")
-    assert studio.selection == Selection.link("elevator")
-    assert studio.inspector.field_value("joint type") == "revolute"
-    assert sorted(tree.selected_labels()) == ["joint elevator_joint (revolute) → elevator",
-                                              "select link elevator"]
+    assert studio.selection == Selection.joint("elevator_joint")
+    assert studio.inspector.field_value("type") == "revolute"
+    assert tree.selected_labels() == ["joint elevator_joint (revolute) → elevator"]
+    tree.click("select link elevator")
+    assert studio.inspector.field_value("joint type") == "revolute"   # the link's, too
 
     studio.view.on_select(Selection.force_element("wing_force"), None)   # a click in 3-D
     assert tree.selected_labels() == ["force element wing_force (wing)"]

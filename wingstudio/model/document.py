@@ -344,9 +344,13 @@ class Document:
         raise ModelError(f"{self.file}: no link named {name!r}")
 
     def _collision_node(self, link: str, index: int) -> etree._Element:
-        nodes = list(reader.children(self._link_node(link), "collision"))
+        return self._shape_node(link, index, "collision")
+
+    def _shape_node(self, link: str, index: int, tag: str) -> etree._Element:
+        """The ``index``-th ``<collision>`` or ``<visual>`` (``tag``) of ``link``."""
+        nodes = list(reader.children(self._link_node(link), tag))
         if not 0 <= index < len(nodes):
-            raise ModelError(f"{self.file}: link {link!r} has no collision {index} ({len(nodes)} in all)")
+            raise ModelError(f"{self.file}: link {link!r} has no {tag} {index} ({len(nodes)} in all)")
         return nodes[index]
 
     # --- edits: force elements ------------------------------------------------------------------
@@ -619,12 +623,26 @@ class Document:
     def update_collision(
         self, link: str, index: int, geometry: Geometry | None = None, origin: Origin | None = None
     ) -> None:
-        node = self._collision_node(link, index)
-        where = f"{self.file}: link {link!r} collision {index}"
+        """Change the ``index``-th collision of ``link``: its ``origin`` (pose in the link frame)
+        and/or its ``geometry``; only those tags and attributes are rewritten."""
+        self._update_shape(link, index, "collision", geometry, origin)
+
+    def update_visual(
+        self, link: str, index: int, geometry: Geometry | None = None, origin: Origin | None = None
+    ) -> None:
+        """Change the ``index``-th visual of ``link``: its ``origin`` (the pose ``X_LV`` of the
+        visual in the link frame L) and/or its ``geometry``, as :meth:`update_collision` does a
+        collision's; material and name are kept; a refused edit changes nothing."""
+        self._update_shape(link, index, "visual", geometry, origin)
+
+    def _update_shape(self, link: str, index: int, tag: str, geometry: Geometry | None,
+                      origin: Origin | None) -> None:
+        node = self._shape_node(link, index, tag)
+        where = f"{self.file}: link {link!r} {tag} {index}"
         if geometry is not None:
             _validate_geometry(geometry, where)
         if origin is not None:
-            self._validate_special("origin", origin, where, "collision", "")
+            self._validate_special("origin", origin, where, tag, "")
         if origin is not None:
             self._write_origin(node, origin)
         if geometry is not None:

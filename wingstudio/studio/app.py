@@ -29,7 +29,7 @@ from viser._messages import HotkeyKey, KeyModifier
 
 from wingstudio._resources import data_dir, sample_model
 from wingstudio.model import Document, ModelError, transplant
-from wingstudio.model.views import Collision, Link, Problem, Wing
+from wingstudio.model.views import Link, Problem, Wing
 
 from . import commands
 from .autosave import Autosave
@@ -44,7 +44,7 @@ from .meshes import MeshLibrary, pick_point
 from .opening import unpack_model
 from .plan_panel import PlanPanel
 from .scene import SceneView, collision_legend, framing
-from .selection import Selection, all_selections
+from .selection import Selection, all_selections, frame_of
 from .session import Change, EditSession
 from .study_panel import StudyPanel
 from .tree import ModelTree
@@ -92,13 +92,13 @@ class Studio:
         self.session = session
         self.opened = opened
         self.autosave = autosave
-        self.selection: Selection | None = None
+        self.selected: list[Selection] = []
         self.placing = False
         self.problems: list[Problem] = []
         self._exported_revision: int | None = None
         gui = server.gui
         gui.configure_theme(control_width="large")
-        self.view = SceneView(server.scene, MeshLibrary(), self._clicked)
+        self.view = SceneView(server.scene, MeshLibrary(), self._clicked, self._click_added)
         self.problems = self._all_problems(self.view.draw(session.doc, None))
         scale = self.view.scale_m or 1.0
         self.gizmo = SelectionGizmo(server.scene, session,
@@ -127,7 +127,7 @@ class Studio:
             self.inspector = Inspector(gui, session, self.notify, self.select,
                                        meshes=self.view.meshes)
             # below the inspector: the selected item's fields stay on screen beside its plot
-            self.tree = ModelTree(gui, self.select)
+            self.tree = ModelTree(gui, self.select, self.toggle)
             self.tree.update(session.doc)
         with self.tab_aero:
             self.coefficients = CoefficientPanel(gui)
@@ -251,6 +251,7 @@ class Studio:
     def _build_view_panel(self, gui: viser.GuiApi) -> None:
         for label, attr in (("collisions", "show_collisions"),
                             ("click selects collisions", "click_collisions"),
+                            ("click selects visuals", "click_visuals"),
                             ("link frames", "show_link_frames"),
                             ("joint axes", "show_joint_axes")):
             self._toggle(label, attr)
@@ -259,23 +260,56 @@ class Studio:
 
     # --- selection ------------------------------------------------------------------------------
 
+    @property
+    def selection(self) -> Selection | None:
+        """The item picked last (the inspector's, the gizmo's and the plot's when it is the
+        only one); :attr:`selected` holds them all."""
+        return self.selected[-1] if self.selected else None
+
+    @selection.setter
+    def selection(self, selection: Selection | None) -> None:
+        self.selected = [] if selection is None else [selection]
+
     def select(self, selection: Selection | None, client: viser.ClientHandle | None = None) -> None:
         """Select an element (``None`` clears): highlight, inspector, gizmo and plot follow."""
         with self.session.lock:
             if selection is not None and selection.resolve(self.session.doc) is None:
                 selection = None
             self.selection = selection
-            self._tree.value = selection.key if selection is not None else NONE  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
-            self.view.draw(self.session.doc, selection)
-            self.tree.show(selection)
-            self.inspector.show(selection)
-            self.gizmo.attach(None if self.placing else selection, self.view.X_WL)
-            if selection is not None and selection.kind == "force_element":
-                self.coefficients.show(selection.name)
+            self._show_selection()
+
+    def toggle(self, selection: Selection, client: viser.ClientHandle | None = None) -> None:
+        """Add ``selection`` to the selection, or take it out if it is in (Ctrl/Shift+click,
+        or a tree click with *add to selection* ticked)."""
+        with self.session.lock:
+            if selection in self.selected:
+                self.selected.remove(selection)
+            elif selection.resolve(self.session.doc) is not None:
+                self.selected.append(selection)
+            self._show_selection()
+
+    def _show_selection(self) -> None:
+        """Highlight, tree, inspector, gizmo and plot follow :attr:`selected`."""
+        selection = self.selection
+        self._tree.value = selection.key if selection is not None else NONE  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
+        self.view.draw(self.session.doc, self.selected)
+        self.tree.show(self.selected)
+        self.inspector.show_group(self.selected)
+        self.gizmo.attach(None if self.placing else self.selected, self.view.X_WL)
+        if selection is not None and selection.kind == "force_element":
+            self.coefficients.show(selection.name)
 
     def _clicked(self, selection: Selection, client: viser.ClientHandle | None) -> None:
-        if not self.placing:
+        if self.placing:
+            return
+        if self.tree.add_mode.value:
+            self.toggle(selection, client)
+        else:
             self.select(selection, client)
+
+    def _click_added(self, selection: Selection, client: viser.ClientHandle | None) -> None:
+        if not self.placing:
+            self.toggle(selection, client)
 
     def _watch_group(self, group: viser.GuiButtonGroupHandle,
                      actions: dict[str, Callable[[viser.ClientHandle | None], object]]) -> None:
@@ -327,7 +361,8 @@ class Studio:
         return self.selection
 
     def _delete_selected(self, client: viser.ClientHandle | None = None) -> None:
-        commands.delete(self.session, self._selected())
+        self._selected()
+        commands.delete_group(self.session, list(self.selected))
         self.select(None)
 
     def _mirror_selected(self, client: viser.ClientHandle | None = None) -> None:
@@ -379,7 +414,7 @@ class Studio:
         with self.session.lock:
             self.placing = placing
             self._place.label = "Cancel placing" if placing else "Place on mesh"
-            self.gizmo.attach(None if placing else self.selection, self.view.X_WL)
+            self.gizmo.attach(None if placing else self.selected, self.view.X_WL)
 
     def _scene_clicked(self, event: viser.SceneClickEvent) -> None:
         if not self.placing or self.selection is None:
@@ -474,19 +509,21 @@ class Studio:
         doc = self.session.doc
         if change.kind == "open":
             self.coefficients.forget_previous()
-        if self.selection is not None and self.selection.resolve(doc) is None:
-            self.selection = None
-        self.problems = self._all_problems(self.view.draw(doc, self.selection))
-        self.inspector.selection = self.selection
-        self.inspector.refresh()
+        self.selected = [s for s in self.selected if s.resolve(doc) is not None]
+        self.problems = self._all_problems(self.view.draw(doc, self.selected))
+        if len(self.selected) > 1:
+            self.inspector.show_group(self.selected)
+        else:
+            self.inspector.selection = self.selection
+            self.inspector.refresh()
         options = self._tree_options()
         if self._tree.options != options:
             self._tree.options = options
         self._tree.value = self.selection.key if self.selection is not None else NONE  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
         self.tree.update(doc)
-        self.tree.show(self.selection)
+        self.tree.show(self.selected)
         if not self.placing and not (change.merge_key or "").startswith("gizmo"):
-            self.gizmo.attach(self.selection, self.view.X_WL)
+            self.gizmo.attach(self.selected, self.view.X_WL)
         _set_content(self._model_md, self._model_text())
         _set_content(self._legend_md, collision_legend(doc))
         self._refresh_document_panel()
@@ -569,7 +606,7 @@ class Studio:
     def _set_view(self, attr: str, value: object) -> None:
         with self.session.lock:
             setattr(self.view, attr, value)
-            self.view.draw(self.session.doc, self.selection)
+            self.view.draw(self.session.doc, self.selected)
 
     def _place_camera(self, scale: float) -> None:
         """Open every new tab framing the whole model."""
@@ -577,19 +614,24 @@ class Studio:
         self.server.initial_camera.look_at = tuple(look_at)
         self.server.initial_camera.position = tuple(position)
 
-    def _framing(self, selection: Selection | None) -> tuple[np.ndarray, np.ndarray]:
-        """Camera target and position (world) that show ``selection`` (None: the whole model)
-        from the front-left-above, its bounding sphere filling the view."""
-        return framing(self._points_W(selection), 0.05 * (self.view.scale_m or 1.0))
+    def _framing(self, selection: Selection | list[Selection] | None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Camera target and position (world) that show ``selection`` (one item, several;
+        None: the whole model) from the front-left-above, its bounding sphere filling the
+        view."""
+        if isinstance(selection, list):
+            points = np.vstack([self._points_W(s) for s in selection])
+        else:
+            points = self._points_W(selection)
+        return framing(points, 0.05 * (self.view.scale_m or 1.0))
 
     def _points_W(self, selection: Selection | None) -> np.ndarray:
         """Corner points (world) of what ``selection`` covers: its link's meshes, or the
-        element's origin; None: every visual mesh and link origin."""
+        element's (or joint's) origin; None: every visual mesh and link origin."""
         X_WL = self.view.X_WL
         target = selection.resolve(self.session.doc) if selection is not None else None
         if target is not None and not isinstance(target, Link):
-            link = target.link if isinstance(target, Collision) else target.parent
-            X_WE = X_WL.get(link, np.eye(4)) @ target.origin.matrix()
+            X_WE = X_WL.get(frame_of(target), np.eye(4)) @ target.origin.matrix()
             return X_WE[None, :3, 3]
         links = [target.name] if isinstance(target, Link) else list(X_WL)
         points = [X_WL[name][None, :3, 3] for name in links if name in X_WL]
@@ -619,7 +661,8 @@ class Studio:
 
     def frame_selection(self, client: viser.ClientHandle | None = None) -> None:
         """Point the camera of ``client`` (or of every tab) at the selection (F in a CAD tool)."""
-        self._frame(self._selected(), client)
+        self._selected()
+        self._frame(list(self.selected), client)
 
     def frame_all(self, client: viser.ClientHandle | None = None) -> None:
         """Zoom to fit the whole model."""
@@ -629,7 +672,8 @@ class Studio:
         """Clear the selection (Esc in a CAD tool)."""
         self.select(None, client)
 
-    def _frame(self, selection: Selection | None, client: viser.ClientHandle | None) -> None:
+    def _frame(self, selection: Selection | list[Selection] | None,
+               client: viser.ClientHandle | None) -> None:
         look_at, position = self._framing(selection)
         clients = [client] if client is not None else list(self.server.get_clients().values())
         for c in clients:

@@ -14,17 +14,17 @@ Example::
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import trimesh
 
-from wingstudio.model import ModelError
-from wingstudio.model.views import Collision, Geometry, Link, Origin, Thrust, Wing
+from wingstudio.model import Document, ModelError
+from wingstudio.model.views import Collision, Geometry, Joint, Link, Origin, Thrust, Visual, Wing
 
 from .kinematics import mirror_origin, tidy
 from .meshes import Hit, fit_box
-from .selection import Selection
+from .selection import MOVABLE_KINDS, Selection, frame_of
 from .session import EditSession
 
 
@@ -56,18 +56,32 @@ def add_thrust(session: EditSession, parent: str) -> str:
 
 def delete(session: EditSession, selection: Selection) -> None:
     """Remove the selected collision or force element (links are not deleted here)."""
-    if selection.kind == "collision" and selection.index is not None:
-        index = selection.index
-        session.apply(
-            f"delete {selection.label}",
-            lambda doc: doc.remove_collision(selection.name, index),
-        )
-    elif selection.kind == "force_element":
-        session.apply(
-            f"delete {selection.label}", lambda doc: doc.remove_force_element(selection.name)
-        )
-    else:
-        raise ModelError(f"{selection.label}: only collisions and force elements can be deleted")
+    delete_group(session, [selection])
+
+
+def delete_group(session: EditSession, selections: Sequence[Selection]) -> None:
+    """Remove every selected collision and force element as one undoable step (a link's
+    collisions from the last index down, so that the indices still name the same boxes).
+    Refused, deleting nothing, when one of them is another kind."""
+    others = [s.label for s in selections if s.kind not in ("collision", "force_element")]
+    if others:
+        raise ModelError(f"{', '.join(others)}: only collisions and force elements can be "
+                         "deleted")
+    missing = [s.label for s in selections if s.resolve(session.doc) is None]
+    if missing:
+        raise ModelError(f"{', '.join(missing)}: no longer in the document")
+    ordered = sorted(selections, key=lambda s: (s.kind, s.name, -(s.index or 0)))
+
+    def remove(doc: Document) -> None:
+        for s in ordered:
+            if s.kind == "collision" and s.index is not None:
+                doc.remove_collision(s.name, s.index)
+            else:
+                doc.remove_force_element(s.name)
+
+    label = (f"delete {selections[0].label}" if len(selections) == 1
+             else f"delete {len(selections)} selected")
+    session.apply(label, remove)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,7 +127,7 @@ def mirror(session: EditSession, selection: Selection,
     from mirror images (CAD exports are rarely exact: Drake's plane is 3.5 mm off).
     """
     target = selection.resolve(session.doc)
-    if target is None or isinstance(target, Link):
+    if target is None or isinstance(target, (Link, Visual, Joint)):
         raise ModelError(f"{selection.label}: only collisions and force elements can be mirrored")
     link = target.link if isinstance(target, Collision) else target.parent
     other = mirrored_link(session, link, X_WL, tolerance_m) if X_WL is not None else None
@@ -150,20 +164,47 @@ def mirror(session: EditSession, selection: Selection,
 
 def set_origin(session: EditSession, selection: Selection, origin: Origin,
                merge_key: str | None = None) -> None:
-    """Give the selected collision or force element a new origin in its parent link."""
-    label = f"move {selection.label}"
-    if selection.kind == "collision" and selection.index is not None:
-        index = selection.index
-        session.apply(
-            label, lambda doc: doc.update_collision(selection.name, index, origin=origin),
-            merge_key,
-        )
-    elif selection.kind == "force_element":
-        session.apply(
-            label, lambda doc: doc.update_force_element(selection.name, origin=origin), merge_key
-        )
-    else:
-        raise ModelError(f"{selection.label}: a link's pose comes from its joint; select an element")
+    """Give the selected visual, collision or force element a new origin in its parent link,
+    or a joint a new origin in its parent link (its child link moves with it)."""
+    session.apply(f"move {selection.label}", _origin_edit(selection, origin), merge_key)
+
+
+def _origin_edit(selection: Selection, origin: Origin) -> Callable[[Document], object]:
+    """The document edit that gives ``selection`` the origin ``origin``."""
+    name, index = selection.name, selection.index
+    if selection.kind == "collision" and index is not None:
+        return lambda doc: doc.update_collision(name, index, origin=origin)
+    if selection.kind == "visual" and index is not None:
+        return lambda doc: doc.update_visual(name, index, origin=origin)
+    if selection.kind == "force_element":
+        return lambda doc: doc.update_force_element(name, origin=origin)
+    if selection.kind == "joint":
+        return lambda doc: doc.update_joint(name, origin)
+    raise ModelError(f"{selection.label}: a link's pose comes from its joint; select an element "
+                     "or the joint")
+
+
+def move_group(session: EditSession, start: Mapping[Selection, Origin], delta_W: np.ndarray,
+               X_WL: Mapping[str, np.ndarray], merge_key: str | None = None) -> None:
+    """Move every item of ``start`` (visuals, collisions, force elements, each with its origin
+    when the move began) by the same world translation ``delta_W`` (m), as one undoable step:
+    each origin becomes ``p_PE + R_WPᵀ · delta_W`` in its own parent link P (rotations kept)."""
+    doc = session.doc
+    edits = []
+    for selection, origin in start.items():
+        target = selection.resolve(doc)
+        if selection.kind not in MOVABLE_KINDS or target is None:
+            raise ModelError(f"{selection.label}: a group moves visuals, collisions and force "
+                             "elements only")
+        R_WP = np.asarray(X_WL[frame_of(target)])[:3, :3]
+        xyz = tidy(np.asarray(origin.xyz, dtype=float) + R_WP.T @ np.asarray(delta_W))
+        edits.append(_origin_edit(selection, Origin(xyz, origin.rpy)))
+
+    def move_all(doc: Document) -> None:
+        for edit in edits:
+            edit(doc)
+
+    session.apply(f"move {len(edits)} selected", move_all, merge_key)
 
 
 def parent_of(session: EditSession, selection: Selection) -> str:
@@ -171,11 +212,7 @@ def parent_of(session: EditSession, selection: Selection) -> str:
     target = selection.resolve(session.doc)
     if target is None:
         raise ModelError(f"{selection.label}: no longer in the document")
-    if isinstance(target, Link):
-        return target.name
-    if isinstance(target, Collision):
-        return target.link
-    return target.parent
+    return frame_of(target)
 
 
 def place_on_mesh(session: EditSession, selection: Selection, hit: Hit,

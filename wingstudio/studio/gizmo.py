@@ -1,30 +1,36 @@
-"""The transform gizmo on the selection: wings and thrusters translate, collisions also rotate.
+"""The transform gizmo on the selection: wings and thrusters translate; collisions, visuals and
+joints also rotate; a group (several selected) translates together.
 
-The gizmo sits at the element's world pose, turned like the element's parent link for a
-translate-only element so its arrows are the link's x, y, z. A drag is one undo step.
+The gizmo sits at the item's world pose, turned like the item's parent link for a translate-only
+element so its arrows are the link's x, y, z. For a joint it is the joint frame (moving it moves
+the child link). With several selected it sits at the centroid of the movable members' origins
+(visuals, collisions, force elements), with the world's axes, and a drag moves each of them by
+the same world translation, converted into its own parent link's frame. A drag is one undo step.
 
 Example::
 
-    gizmo = SelectionGizmo(server.scene, session)
+    gizmo = SelectionGizmo(server.scene, session, on_refused=print)
     gizmo.attach(Selection.force_element("LeftWing_force"), X_WL)
     gizmo.moved(position_W, wxyz_W)         # what a drag calls; also used by the benchmark
+    gizmo.attach([Selection.collision("wing", 0), Selection.force_element("wing_force")], X_WL)
+    gizmo.moved(gizmo.centroid_W + [0.01, 0, 0], wxyz_W)   # both 1 cm forward, one undo step
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import viser
 import viser.transforms as tf
 
 from wingstudio.model import ModelError
-from wingstudio.model.views import Collision, Link, Origin
+from wingstudio.model.views import Link, Origin
 
 from . import commands
 from .kinematics import tidy
-from .selection import Selection
+from .selection import MOVABLE_KINDS, Selection, frame_of
 from .session import EditSession
 
 
@@ -44,40 +50,89 @@ class SelectionGizmo:
         self.scale_m = scale_m
         self.snap_m = 0.0
         self.selection: Selection | None = None
+        self.group: tuple[Selection, ...] = ()
+        self.centroid_W = np.zeros(3)
         self._handle: viser.TransformControlsHandle | None = None
         self._rotates = False
         self._X_WP = np.eye(4)
+        self._X_WL: dict[str, np.ndarray] = {}
         self._gestures = itertools.count()
         self._gesture = ""
+        self._group_key: str | None = None
+        self._group_start: dict[Selection, Origin] = {}
+        self._group_start_W = np.zeros(3)
 
-    def attach(self, selection: Selection | None, X_WL: dict[str, np.ndarray]) -> None:
-        """Put the gizmo on ``selection`` (or remove it); call after every document change."""
-        target = selection.resolve(self.session.doc) if selection is not None else None
-        if selection is None or target is None or isinstance(target, Link):
+    def attach(self, selection: Selection | Sequence[Selection] | None,
+               X_WL: dict[str, np.ndarray]) -> None:
+        """Put the gizmo on ``selection`` (one item, a group, or none: removed); call after
+        every document change."""
+        items = [] if selection is None else (
+            [selection] if isinstance(selection, Selection) else list(selection))
+        self._X_WL = X_WL
+        if len(items) > 1:
+            self._attach_group(items, X_WL)
+            return
+        self.group = ()
+        item = items[0] if items else None
+        target = item.resolve(self.session.doc) if item is not None else None
+        if item is None or target is None or isinstance(target, Link):
             self._remove()
             self.selection = None
             return
-        rotates = isinstance(target, Collision)
-        parent = target.link if isinstance(target, Collision) else target.parent
-        self._X_WP = X_WL.get(parent, np.eye(4))
+        rotates = item.kind in ("visual", "collision", "joint")
+        self._X_WP = X_WL.get(frame_of(target), np.eye(4))
         X_WE = self._X_WP @ target.origin.matrix()
         R_WG = X_WE[:3, :3] if rotates else self._X_WP[:3, :3]
-        if self._handle is None or rotates != self._rotates or selection != self.selection:
+        self._place(item, rotates, R_WG, X_WE[:3, 3])
+        self.selection = item
+
+    def _attach_group(self, items: list[Selection], X_WL: dict[str, np.ndarray]) -> None:
+        members = tuple(s for s in items if s.kind in MOVABLE_KINDS
+                        and s.resolve(self.session.doc) is not None)
+        if not members:
+            self._remove()
+            self.selection, self.group = None, ()
+            return
+        self.centroid_W = self._centroid(members)
+        key = ("group", members)
+        self._place(key, False, np.eye(3), self.centroid_W)
+        self.selection, self.group = None, members
+
+    def _centroid(self, members: Sequence[Selection]) -> np.ndarray:
+        """The mean of the members' origins in the world."""
+        doc = self.session.doc
+        points = []
+        for s in members:
+            target = s.resolve(doc)
+            assert target is not None and not isinstance(target, Link)
+            X_WP = self._X_WL.get(frame_of(target), np.eye(4))
+            points.append(X_WP[:3, :3] @ np.asarray(target.origin.xyz) + X_WP[:3, 3])
+        return np.mean(points, axis=0)
+
+    def _place(self, key: object, rotates: bool, R_WG: np.ndarray, p_WG: np.ndarray) -> None:
+        """Create the control (for a new item or mode) or move it."""
+        if self._handle is None or rotates != self._rotates or key != self._key:
             self._remove()
             self._rotates = rotates
             self._handle = self.scene.add_transform_controls(
                 "/gizmo", scale=self.scale_m, disable_rotations=not rotates, depth_test=False,
-                wxyz=tf.SO3.from_matrix(R_WG).wxyz, position=X_WE[:3, 3],
+                wxyz=tf.SO3.from_matrix(R_WG).wxyz, position=p_WG,
             )
             self._handle.on_update(self._dragged)
         else:
             self._handle.wxyz = tf.SO3.from_matrix(R_WG).wxyz
-            self._handle.position = X_WE[:3, 3]
-        self.selection = selection
+            self._handle.position = p_WG
+        self._key = key
+
+    _key: object = None
 
     def moved(self, position_W: np.ndarray, wxyz_W: np.ndarray, merge_key: str = "") -> None:
-        """Apply a gizmo pose (world) to the selection's origin in its parent link."""
+        """Apply a gizmo pose (world) to the selection's origin in its parent link; for a
+        group, move every member by the gizmo's translation since the gesture began."""
         with self.session.lock:
+            if self.group:
+                self._moved_group(np.asarray(position_W, dtype=float), merge_key)
+                return
             target = self.selection.resolve(self.session.doc) if self.selection else None
             if self.selection is None or target is None or isinstance(target, Link):
                 return
@@ -92,6 +147,24 @@ class SelectionGizmo:
             origin = Origin(tidy(xyz), tidy(rpy) if self._rotates else rpy)
             commands.set_origin(self.session, self.selection, origin, merge_key or None)
 
+    def _moved_group(self, position_W: np.ndarray, merge_key: str) -> None:
+        """A new gesture (or a call without one) starts from the members' origins as they
+        are; its moves replace each other, so the gesture is one undo step."""
+        if not merge_key or merge_key != self._group_key:
+            doc = self.session.doc
+            self._group_start = {}
+            for s in self.group:
+                target = s.resolve(doc)
+                if target is not None and not isinstance(target, Link):
+                    self._group_start[s] = target.origin
+            self._group_start_W = self._centroid(list(self._group_start))
+            self._group_key = merge_key or None
+        delta_W = position_W - self._group_start_W
+        if self.snap_m > 0:
+            delta_W = np.round(delta_W / self.snap_m) * self.snap_m
+        commands.move_group(self.session, self._group_start, delta_W, self._X_WL,
+                            merge_key or None)
+
     def _dragged(self, event: viser.TransformControlsEvent) -> None:
         if event.phase == "start":
             self._gesture = f"gizmo-{next(self._gestures)}"
@@ -104,4 +177,4 @@ class SelectionGizmo:
         if self._handle is not None:
             self._handle.remove()
             self._handle = None
-
+        self._key = None

@@ -8,6 +8,12 @@ negative chord) shows its reason under the field, and the field goes back to the
 value.
 Renaming an element re-selects it under its new name through ``select``.
 
+A visual shows its origin (``Document.update_visual``) and its geometry; a joint its origin,
+type, axis and limits (``Document.update_joint``; the link it carries shows the same fields, so
+that a link's pose can be edited from the link too); each has buttons that select the link(s)
+it belongs to. With several items selected (:meth:`Inspector.show_group`) the inspector names
+them and says what the group actions do.
+
 Example::
 
     inspector = Inspector(server.gui, session, notify=print, select=studio.select)
@@ -18,7 +24,7 @@ Example::
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -30,11 +36,11 @@ from wingstudio.model import ModelError, classify_profile
 from wingstudio.model import params as P
 from wingstudio.model.document import JOINT_EDIT_TYPES
 from wingstudio.model.paths import resolve_reference
-from wingstudio.model.views import Collision, Geometry, Joint, Link, Origin, Wing
+from wingstudio.model.views import Collision, Geometry, Joint, Link, Origin, Visual, Wing
 
 from .debounce import Debouncer
 from .meshes import MeshLibrary, mesh_mass_properties
-from .selection import Selection
+from .selection import MOVABLE_KINDS, Selection
 from .session import EditSession
 
 DEFAULT_DENSITY_KG_M3 = 35.0
@@ -88,11 +94,27 @@ class Inspector:
         self._writers: dict[str, tuple[Callable[[Any, Any], None], Callable[[Any], Any] | None]] = {}
         self._uploads: dict[Path, bytes] = {}
         self._layout: tuple[Any, ...] | None = None
+        self.group: tuple[Selection, ...] = ()
 
     def show(self, selection: Selection | None) -> None:
         """Show ``selection``'s fields (rebuilt when the kind of element changes)."""
         self.selection = selection
+        self.group = ()
         self.refresh()
+
+    def show_group(self, selections: Sequence[Selection]) -> None:
+        """Several selected: no fields, but what is selected and what the group actions do
+        (one item: its fields, as :meth:`show`)."""
+        if len(selections) < 2:
+            self.show(selections[0] if selections else None)
+            return
+        self.selection = None
+        self.group = tuple(selections)
+        self.refresh()
+
+    def title(self) -> str:
+        """The inspector's heading (what is selected)."""
+        return self._title.content
 
     def field_value(self, label: str) -> Any:
         """The value a field shows, e.g. ``field_value("chord (m)")`` → ``"0.18"``."""
@@ -114,7 +136,8 @@ class Inspector:
         target = self.selection.resolve(self.session.doc) if self.selection else None
         if target is None:
             self.selection = None
-        layout = (self.selection, type(target), _none_pattern(target), self._joint_type(target))
+        layout = (self.selection, type(target), _none_pattern(target), self._joint_type(target),
+                  self.group)
         if layout != self._layout:
             self._rebuild(target)
             self._layout = layout
@@ -125,7 +148,10 @@ class Inspector:
                 markdown.content = text(target)
 
     def _joint_type(self, target: Any) -> str | None:
-        """The type of the joint carrying a selected link (its fields depend on it)."""
+        """The type of a selected joint, or of the joint carrying a selected link (its fields
+        depend on it)."""
+        if isinstance(target, Joint):
+            return target.type
         if not isinstance(target, Link):
             return None
         return next((j.type for j in self.session.doc.joints if j.child == target.name), None)
@@ -138,11 +164,19 @@ class Inspector:
         self._texts = []
         self._writers = {}
         if target is None:
-            self._title.content = "Nothing selected: click an element or pick it above."
+            self._title.content = (group_text(self.group) if self.group else
+                                   "Nothing selected: click an element or pick it above.")
             return
         assert self.selection is not None
         with self._folder:
-            if isinstance(target, Link):
+            if isinstance(target, Visual):
+                self._title.content = f"**visual {target.index} of link {target.link}**"
+                self._visual_fields(target)
+            elif isinstance(target, Joint):
+                self._title.content = (f"**joint {target.name}** ({target.type}): link "
+                                       f"{target.parent} → {target.child}")
+                self._joint_own_fields(target)
+            elif isinstance(target, Link):
                 self._title.content = f"**link {target.name}**"
                 summary = self.gui.add_markdown(_link_text(target))
                 self._handles.append(summary)
@@ -199,17 +233,41 @@ class Inspector:
             title = self.gui.add_markdown(f"**joint {joint.name}** ({joint.type}, from link "
                                           f"{joint.parent})")
             self._handles.append(title)
-            joint_name = joint.name
-            self._origin_fields(lambda t: self.session.doc.joint(joint_name).origin,
-                                lambda o: self._apply(f"move joint {joint_name}",
-                                                      lambda doc: doc.update_joint(joint_name, o)),
-                                prefix="joint ")
-            self._joint_fields(joint)
+            self._select_button(f"select joint {joint.name}", Selection.joint(joint.name))
+            self._joint_fields(joint, prefix="joint ")
 
-    def _joint_fields(self, joint: Joint) -> None:
-        """A joint's type, axis and limits (those its type has; the units a prismatic joint's
-        are in metres), each entry one undoable ``update_joint``."""
+    def _joint_own_fields(self, joint: Joint) -> None:
+        """A selected joint: buttons to its two links, then its fields."""
+        self._select_button(f"select parent link {joint.parent}", Selection.link(joint.parent))
+        self._select_button(f"select child link {joint.child}", Selection.link(joint.child))
+        self._joint_fields(joint, prefix="")
+
+    def _visual_fields(self, visual: Visual) -> None:
+        """A visual's origin in its link (one undoable ``update_visual`` per entry), what its
+        geometry is, and a button to its link."""
+        link, index = visual.link, visual.index
+        self._select_button(f"select link {link}", Selection.link(link))
+        self._origin_fields(lambda t: t.origin, lambda o: self._apply(
+            f"edit visual {link} #{index} origin",
+            lambda doc: doc.update_visual(link, index, origin=o)))
+        geometry = self.gui.add_markdown("")
+        self._handles.append(geometry)
+        self._texts.append((geometry, _visual_text))
+
+    def _select_button(self, label: str, selection: Selection) -> None:
+        button = self.gui.add_button(label)
+        button.on_click(lambda event: self.select(selection))
+        self._handles.append(button)
+
+    def _joint_fields(self, joint: Joint, prefix: str) -> None:
+        """A joint's origin (the pose of the joint frame, and so of its child link, in the
+        parent link), type, axis and limits (those its type has; a prismatic joint's in
+        metres), each entry one undoable ``update_joint``; labels start with ``prefix``."""
         name = joint.name
+        self._origin_fields(lambda t: self.session.doc.joint(name).origin,
+                            lambda o: self._apply(f"move joint {name}",
+                                                  lambda doc: doc.update_joint(name, o)),
+                            prefix=prefix)
 
         def read(t: Any) -> Joint:
             return self.session.doc.joint(name)
@@ -220,18 +278,19 @@ class Inspector:
 
         types = JOINT_EDIT_TYPES if joint.type in JOINT_EDIT_TYPES else (*JOINT_EDIT_TYPES,
                                                                           joint.type)
-        self._add("joint type", lambda t: read(t).type, lambda v, t: edit("type", type=str(v)),
+        self._add(f"{prefix}type", lambda t: read(t).type,
+                  lambda v, t: edit("type", type=str(v)),
                   lambda label, v: self.gui.add_dropdown(label, types, initial_value=v))
         if joint.type == "fixed":
             return
-        self._vector("joint axis", lambda t: read(t).axis, lambda v, t: edit("axis", axis=v))
+        self._vector(f"{prefix}axis", lambda t: read(t).axis, lambda v, t: edit("axis", axis=v))
         linear = joint.type == "prismatic"
         units = {"lower": "m" if linear else "rad", "upper": "m" if linear else "rad",
                  "effort": "N" if linear else "N·m", "velocity": "m/s" if linear else "rad/s"}
         for key, unit in units.items():
             if joint.type == "continuous" and key in ("lower", "upper"):
                 continue
-            self._limit_field(f"joint {key} ({unit})", key, read, edit)
+            self._limit_field(f"{prefix}{key} ({unit})", key, read, edit)
 
     def _limit_field(self, label: str, key: str, read: Callable[[Any], Joint],
                      edit: Callable[..., None]) -> None:
@@ -499,9 +558,9 @@ def _rounded(values: np.ndarray, largest: float) -> list[float]:
 
 def _none_pattern(target: Any) -> tuple[Any, ...]:
     """What decides the set of fields (and the title): rebuilt when it changes."""
-    if target is None or isinstance(target, Link):
+    if target is None or isinstance(target, (Link, Joint)):
         return ()
-    if isinstance(target, Collision):
+    if isinstance(target, (Collision, Visual)):
         return (target.geometry.kind,)
     rotated = isinstance(target, Wing) and target.origin.has_rotation
     return (rotated, *(getattr(target, f.name) is None for f in dataclasses.fields(target)))
@@ -517,6 +576,43 @@ def _default_geometry(kind: str, current: Geometry) -> Geometry:
     if kind == "cylinder":
         return Geometry("cylinder", radius=extent / 2, length=extent)
     return Geometry("sphere", radius=extent / 2)
+
+
+def group_text(selections: Sequence[Selection]) -> str:
+    """The inspector's heading for several selected items, with what the group actions do."""
+    movable = sum(s.kind in MOVABLE_KINDS for s in selections)
+    deletable = all(s.kind in ("collision", "force_element") for s in selections)
+    names = "  \n".join(f"- {s.label}" for s in selections)
+    return (f"**{len(selections)} selected**  \n{names}\n\n"
+            f"*Group actions:* drag the gizmo (at the centroid of the {movable} visuals, "
+            "collisions and force elements) to move them all by the same translation, each in "
+            "its own link's frame (links and joints stay); "
+            + ("*Delete* removes them all" if deletable else
+               "*Delete* takes collisions and force elements only")
+            + "; each is one undo step. Ctrl/Shift+click (or the tree with *add to selection*) "
+            "adds or removes an item; Esc clears.")
+
+
+def _visual_text(visual: Visual) -> str:
+    """What a visual's geometry and look are (read-only)."""
+    g = visual.geometry
+    if g.kind == "mesh":
+        shape = f"mesh `{g.filename}`" + (
+            "" if tuple(g.scale) == (1.0, 1.0, 1.0) else
+            f", scale {' '.join(P.format_number(v) for v in g.scale)}")
+    elif g.kind == "box" and g.size is not None:
+        shape = "box " + " × ".join(P.format_number(v) for v in g.size) + " m"
+    elif g.kind == "cylinder":
+        shape = (f"cylinder radius {P.format_number(g.radius or 0.0)} m, length "
+                 f"{P.format_number(g.length or 0.0)} m")
+    else:
+        shape = f"{g.kind} radius {P.format_number(g.radius or 0.0)} m"
+    lines = [f"geometry: {shape}"]
+    if visual.material or visual.rgba is not None:
+        colour = "" if visual.rgba is None else " rgba " + " ".join(
+            P.format_number(v) for v in visual.rgba)
+        lines.append(f"material: {visual.material or ''}{colour}".rstrip())
+    return "  \n".join(lines)
 
 
 def _link_text(link: Link) -> str:

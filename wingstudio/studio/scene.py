@@ -2,6 +2,10 @@
 
 Everything is drawn at its world pose with the joints at zero. :meth:`SceneView.draw` is
 incremental: a node whose shape did not change is only moved, so a drag redraws in milliseconds.
+Every selected item (one, or a group) is drawn in :data:`SELECTED_RGB`: a visual mesh, a
+collision (all of a selected link's), a wing plate or thrust marker, a joint's marker and axis.
+A click on a visual mesh, a collision box, a force element or a joint's marker (the sphere at the
+joint's origin) calls ``on_select``; with Ctrl (Cmd) or Shift held, ``on_add``.
 
 Example::
 
@@ -13,7 +17,7 @@ Example::
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -39,6 +43,8 @@ THRUST_RGB = (230, 60, 160)
 JOINT_RGB = (150, 70, 220)
 AXIS_X_RGB = (220, 30, 30)
 AXIS_Z_RGB = (30, 60, 230)
+ADD_MODIFIERS = ("cmd/ctrl", "shift")
+"""A click with one of these held adds to the selection (as in a CAD tool)."""
 
 
 @dataclass
@@ -65,15 +71,19 @@ class SceneView:
     """Draws a document into ``scene``; clicking an element calls ``on_select`` with it.
 
     With ``click_collisions`` off, a click goes through the collision boxes to the wing plates
-    and thrust markers inside them (the boxes stay visible)."""
+    and thrust markers inside them (the boxes stay visible); with ``click_visuals`` off, through
+    the visual meshes (a wing plate usually lies inside its wing's mesh). ``selection`` in
+    :meth:`draw` is one item or several (a group), all drawn selected."""
 
     scene: viser.SceneApi
     meshes: MeshLibrary
     on_select: Callable[[Selection, viser.ClientHandle | None], None]
+    on_add: Callable[[Selection, viser.ClientHandle | None], None] | None = None
     show_collisions: bool = True
     show_link_frames: bool = True
     show_joint_axes: bool = True
     click_collisions: bool = True
+    click_visuals: bool = True
     visual_opacity: float = 1.0
     scale_m: float | None = None
     X_WL: dict[str, np.ndarray] = field(default_factory=dict)
@@ -81,22 +91,26 @@ class SceneView:
     _drawn: dict[str, _Drawn] = field(default_factory=dict)
     _meshes_L_cache: dict[tuple[int, Any], trimesh.Trimesh] = field(default_factory=dict)
 
-    def draw(self, doc: Document, selection: Selection | None) -> list[Problem]:
-        """Bring the scene up to date with ``doc``; returns the problems met (missing meshes)."""
+    def draw(self, doc: Document,
+             selection: Selection | Collection[Selection] | None) -> list[Problem]:
+        """Bring the scene up to date with ``doc``, drawing ``selection`` (one item, or a
+        group) selected; returns the problems met (missing meshes)."""
         self.X_WL = link_poses(doc.links, doc.joints)
+        chosen = _chosen(selection)
         problems: list[Problem] = []
         nodes: dict[str, _Node] = {}
         self.visual_meshes_L = {}
         for link in doc.links:
             for visual in link.visuals:
-                problem = self._visual(doc, visual, nodes)
+                problem = self._visual(doc, visual, Selection.visual(link.name, visual.index)
+                                       in chosen, nodes)
                 if problem is not None:
                     problems.append(problem)
         if self.scale_m is None:
             self.scale_m = self._model_scale()
-        self._frames_and_joints(doc, nodes)
-        self._collisions(doc, selection, nodes)
-        self._force_elements(doc, selection, nodes)
+        self._frames_and_joints(doc, chosen, nodes)
+        self._collisions(doc, chosen, nodes)
+        self._force_elements(doc, chosen, nodes)
         self._sync(nodes)
         return problems
 
@@ -118,19 +132,24 @@ class SceneView:
         stacked = np.vstack(points) if points else np.zeros((1, 3))
         return float(max(np.ptp(stacked, axis=0).max(), 0.2))
 
-    def _visual(self, doc: Document, visual: Visual, nodes: dict[str, _Node]) -> Problem | None:
+    def _visual(self, doc: Document, visual: Visual, selected: bool,
+                nodes: dict[str, _Node]) -> Problem | None:
         X_WV = self.X_WL[visual.link] @ visual.origin.matrix()
         name = f"/visual/{visual.link}/{visual.index}"
+        select = Selection.visual(visual.link, visual.index) if self.click_visuals else None
         rgb = (200, 200, 200)
         opacity = self.visual_opacity
         if visual.rgba is not None:
             r, g, b = visual.rgba[:3]
             rgb = (int(255 * r), int(255 * g), int(255 * b))
             opacity *= visual.rgba[3]
+        if selected:
+            rgb = SELECTED_RGB
         opacity_or_none = None if opacity >= 1.0 else opacity
         geometry = visual.geometry
         if geometry.kind != "mesh":
-            nodes[name] = self._primitive(geometry, X_WV, rgb, opacity_or_none, None)
+            nodes[name] = self._primitive(geometry, X_WV, rgb, opacity_or_none, select)
+            nodes[name].shape = (*nodes[name].shape, self.click_visuals)
             return None
         mesh, problem = self.meshes.load(doc, visual)
         if mesh is None:
@@ -139,12 +158,12 @@ class SceneView:
         if key not in self._meshes_L_cache:
             self._meshes_L_cache[key] = mesh.copy().apply_transform(visual.origin.matrix())
         self.visual_meshes_L.setdefault(visual.link, []).append(self._meshes_L_cache[key])
-        if visual.rgba is None and opacity_or_none is None:
+        if visual.rgba is None and opacity_or_none is None and not selected:
 
             def add_trimesh(n: str, wxyz: np.ndarray, pos: np.ndarray) -> viser.SceneNodeHandle:
                 return self.scene.add_mesh_trimesh(n, mesh, wxyz=wxyz, position=pos)
 
-            nodes[name] = _Node(("glb", id(mesh)), X_WV, add_trimesh)
+            nodes[name] = _Node(("glb", id(mesh), self.click_visuals), X_WV, add_trimesh, select)
             return None
 
         def add_mesh(n: str, wxyz: np.ndarray, pos: np.ndarray) -> viser.SceneNodeHandle:
@@ -153,7 +172,8 @@ class SceneView:
                 side="double", wxyz=wxyz, position=pos,
             )
 
-        nodes[name] = _Node(("mesh", id(mesh), rgb, opacity_or_none), X_WV, add_mesh)
+        nodes[name] = _Node(("mesh", id(mesh), rgb, opacity_or_none, self.click_visuals), X_WV,
+                            add_mesh, select)
         return None
 
     def _primitive(
@@ -191,7 +211,10 @@ class SceneView:
                 )
         return _Node(shape, X_WG, add, select, visible)
 
-    def _frames_and_joints(self, doc: Document, nodes: dict[str, _Node]) -> None:
+    def _frames_and_joints(self, doc: Document, chosen: frozenset[Selection],
+                           nodes: dict[str, _Node]) -> None:
+        """Link frames; per joint a marker at its origin (a click selects the joint) and, unless
+        it is fixed, its axis."""
         s = self.scale_m or 1.0
         for link in doc.links:
 
@@ -205,30 +228,41 @@ class SceneView:
                 ("frame", s), self.X_WL[link.name], add_frame, None, self.show_link_frames
             )
         for joint in doc.joints:
-            if joint.type == "fixed" or joint.parent not in self.X_WL:
+            if joint.parent not in self.X_WL:
                 continue
             X_WJ = self.X_WL[joint.parent] @ joint.origin.matrix()
+            sel = Selection.joint(joint.name)
+            selected = sel in chosen
+            rgb = SELECTED_RGB if selected else JOINT_RGB
+            nodes[f"/joints/{joint.name}/marker"] = self._primitive(
+                Geometry("sphere", radius=0.01 * s), X_WJ, rgb, None, sel,
+                self.show_joint_axes or selected)
+            if joint.type == "fixed":
+                continue
             axis = np.asarray(joint.axis, dtype=float)
             points = np.array([[-0.08 * s * axis, 0.08 * s * axis]])
 
             def add_axis(
-                n: str, wxyz: np.ndarray, pos: np.ndarray, points: np.ndarray = points
+                n: str, wxyz: np.ndarray, pos: np.ndarray, points: np.ndarray = points,
+                rgb: tuple[int, int, int] = rgb,
             ) -> viser.SceneNodeHandle:
                 return self.scene.add_arrows(
-                    n, points, JOINT_RGB, shaft_radius=0.002 * s, head_radius=0.006 * s,
+                    n, points, rgb, shaft_radius=0.002 * s, head_radius=0.006 * s,
                     head_length=0.015 * s, wxyz=wxyz, position=pos,
                 )
 
-            nodes[f"/joints/{joint.name}"] = _Node(
-                ("joint", tuple(axis), s), X_WJ, add_axis, None, self.show_joint_axes
+            nodes[f"/joints/{joint.name}/axis"] = _Node(
+                ("joint", tuple(axis), rgb, s), X_WJ, add_axis, None,
+                self.show_joint_axes or selected
             )
 
-    def _collisions(self, doc: Document, selection: Selection | None, nodes: dict[str, _Node]):
+    def _collisions(self, doc: Document, chosen: frozenset[Selection],
+                    nodes: dict[str, _Node]) -> None:
         for k, link in enumerate(doc.links):
-            link_selected = selection == Selection.link(link.name)
+            link_selected = Selection.link(link.name) in chosen
             for c in link.collisions:
                 sel = Selection.collision(link.name, c.index)
-                rgb = SELECTED_RGB if sel == selection or link_selected else link_rgb(k)
+                rgb = SELECTED_RGB if sel in chosen or link_selected else link_rgb(k)
                 X_WG = self.X_WL[link.name] @ c.origin.matrix()
                 geometry = c.geometry
                 if geometry.kind == "mesh":
@@ -240,14 +274,14 @@ class SceneView:
                 nodes[f"/collision/{link.name}/{c.index}"] = node
 
     def _force_elements(
-        self, doc: Document, selection: Selection | None, nodes: dict[str, _Node]
+        self, doc: Document, chosen: frozenset[Selection], nodes: dict[str, _Node]
     ) -> None:
         s = self.scale_m or 1.0
         for element in doc.force_elements:
             if element.parent not in self.X_WL:
                 continue
             sel = Selection.force_element(element.name)
-            selected = sel == selection
+            selected = sel in chosen
             X_WE = self.X_WL[element.parent] @ element.origin.matrix()
             base = f"/force/{element.name}"
             if isinstance(element, Wing):
@@ -329,10 +363,17 @@ class SceneView:
             self._drawn[name] = _Drawn(node.shape, handle, node.X_WN, node.visible)
 
     def _bind_click(self, handle: viser.SceneNodeHandle, selection: Selection) -> None:
+        """A plain click selects; with Ctrl (Cmd) or Shift held (viser 1.1.1 filters node
+        clicks by the modifiers held) it adds to the selection."""
         def clicked(event: viser.SceneNodePointerEvent) -> None:
             self.on_select(selection, event.client)
 
+        def added(event: viser.SceneNodePointerEvent) -> None:
+            (self.on_add or self.on_select)(selection, event.client)
+
         handle.on_click(clicked)  # type: ignore[attr-defined]  # viser: on_click is on a private base of the clickable handles
+        for modifier in ADD_MODIFIERS:
+            handle.on_click(modifier=modifier)(added)  # type: ignore[attr-defined]  # as above
 
 
 FOV_DEG = 75.0   # viser's default vertical field of view
@@ -349,6 +390,15 @@ def framing(points_W: np.ndarray, min_radius_m: float) -> tuple[np.ndarray, np.n
     radius_m = max(float(np.linalg.norm(hi - lo)) / 2, min_radius_m)
     distance_m = radius_m / np.tan(np.radians(FOV_DEG) / 2) * 1.1
     return centre, centre + distance_m * VIEW_DIRECTION
+
+
+def _chosen(selection: Selection | Collection[Selection] | None) -> frozenset[Selection]:
+    """``selection`` (one item, several, or none) as a set."""
+    if selection is None:
+        return frozenset()
+    if isinstance(selection, Selection):
+        return frozenset((selection,))
+    return frozenset(selection)
 
 
 def _rotation_z_to(axis: np.ndarray) -> np.ndarray:

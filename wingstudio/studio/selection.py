@@ -1,10 +1,16 @@
-"""What is selected: a link, a collision of a link, or a force element.
+"""What is selected: a link, a visual or a collision of a link, a joint, or a force element.
+
+A :class:`Selection` names one item; the studio holds a list of them (several when
+Ctrl/Shift+click or the tree's *add to selection* adds to it), the last one picked first for
+the inspector and the gizmo.
 
 Example::
 
     sel = Selection.force_element("LeftWing_force")
     sel.label            # "force element LeftWing_force"
     Selection.parse(sel.key) == sel
+    Selection.visual("fuselage", 0).key        # "visual fuselage #0"
+    frame_of(Selection.joint("elevator_joint").resolve(doc))   # "fuselage": the joint's parent
 """
 
 from __future__ import annotations
@@ -13,14 +19,22 @@ from dataclasses import dataclass
 from typing import Literal
 
 from wingstudio.model import Document
-from wingstudio.model.views import Collision, ForceElement, Link
+from wingstudio.model.views import Collision, ForceElement, Joint, Link, Visual
 
-SelectionKind = Literal["link", "collision", "force_element"]
+SelectionKind = Literal["link", "visual", "collision", "joint", "force_element"]
+
+Selected = Link | Visual | Collision | Joint | ForceElement
+"""What a selection resolves to in the document."""
+
+MOVABLE_KINDS = ("visual", "collision", "force_element")
+"""The kinds a group move translates (a link's pose comes from its joint; a joint moves its
+child, so moving it in a group with the child's elements would move those twice)."""
 
 
 @dataclass(frozen=True)
 class Selection:
-    """``name`` is the link (for a link or a collision) or the element; ``index`` the collision's."""
+    """``name`` is the link (for a link, a visual or a collision), the joint or the element;
+    ``index`` the visual's or collision's."""
 
     kind: SelectionKind
     name: str
@@ -31,8 +45,16 @@ class Selection:
         return Selection("link", name)
 
     @staticmethod
+    def visual(link: str, index: int) -> Selection:
+        return Selection("visual", link, index)
+
+    @staticmethod
     def collision(link: str, index: int) -> Selection:
         return Selection("collision", link, index)
+
+    @staticmethod
+    def joint(name: str) -> Selection:
+        return Selection("joint", name)
 
     @staticmethod
     def force_element(name: str) -> Selection:
@@ -40,9 +62,9 @@ class Selection:
 
     @property
     def key(self) -> str:
-        """A one-line text for the tree dropdown, e.g. ``collision Fuselage #0``."""
-        if self.kind == "collision":
-            return f"collision {self.name} #{self.index}"
+        """A one-line text for the element dropdown, e.g. ``collision Fuselage #0``."""
+        if self.kind in ("collision", "visual"):
+            return f"{self.kind} {self.name} #{self.index}"
         return f"{self.kind.replace('_', ' ')} {self.name}"
 
     @property
@@ -52,32 +74,49 @@ class Selection:
     @staticmethod
     def parse(key: str) -> Selection:
         """The inverse of :attr:`key`."""
-        if key.startswith("collision "):
-            link, _, index = key[len("collision ") :].rpartition(" #")
-            return Selection.collision(link, int(index))
-        if key.startswith("force element "):
-            return Selection.force_element(key[len("force element ") :])
-        if key.startswith("link "):
-            return Selection.link(key[len("link ") :])
+        for kind in ("collision", "visual"):
+            if key.startswith(f"{kind} "):
+                link, _, index = key[len(kind) + 1:].rpartition(" #")
+                return Selection(kind, link, int(index))
+        for prefix, kind in (("force element ", "force_element"), ("link ", "link"),
+                             ("joint ", "joint")):
+            if key.startswith(prefix):
+                return Selection(kind, key[len(prefix):])  # type: ignore[arg-type]  # kind is one of the literals looped over
         raise ValueError(f"not a selection key: {key!r}")
 
-    def resolve(self, doc: Document) -> Link | Collision | ForceElement | None:
+    def resolve(self, doc: Document) -> Selected | None:
         """The selected view in ``doc``, or ``None`` when it no longer exists."""
         if self.kind == "force_element":
             return next((f for f in doc.force_elements if f.name == self.name), None)
+        if self.kind == "joint":
+            return next((j for j in doc.joints if j.name == self.name), None)
         link = next((lk for lk in doc.links if lk.name == self.name), None)
         if link is None or self.kind == "link":
             return link
-        if self.index is None or not 0 <= self.index < len(link.collisions):
+        items = link.collisions if self.kind == "collision" else link.visuals
+        if self.index is None or not 0 <= self.index < len(items):
             return None
-        return link.collisions[self.index]
+        return items[self.index]
+
+
+def frame_of(target: Selected) -> str:
+    """The link whose frame ``target``'s origin is given in: a visual's or collision's link, a
+    joint's parent, a force element's parent (a link is its own)."""
+    if isinstance(target, Link):
+        return target.name
+    if isinstance(target, (Visual, Collision)):
+        return target.link
+    return target.parent
 
 
 def all_selections(doc: Document) -> list[Selection]:
-    """Every selectable thing, in tree order: each link, then its collisions; then the elements."""
+    """Every selectable thing, in tree order: each link, its visuals and collisions; then the
+    joints; then the elements."""
     out: list[Selection] = []
     for link in doc.links:
         out.append(Selection.link(link.name))
+        out.extend(Selection.visual(link.name, v.index) for v in link.visuals)
         out.extend(Selection.collision(link.name, c.index) for c in link.collisions)
+    out.extend(Selection.joint(j.name) for j in doc.joints)
     out.extend(Selection.force_element(f.name) for f in doc.force_elements)
     return out
