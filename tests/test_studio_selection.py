@@ -22,6 +22,7 @@ from conftest import SAMPLE_GLIDER
 
 from wingstudio.model import ModelError
 from wingstudio.model.params import format_number
+from wingstudio.model.views import Geometry
 from wingstudio.studio.app import Studio
 from wingstudio.studio.scene import ADD_MODIFIERS, SELECTED_RGB
 from wingstudio.studio.selection import Selection
@@ -254,7 +255,6 @@ def test_group_delete_is_one_undo_and_refuses_a_group_with_a_visual(studio_copy)
     step (two boxes of one link by their indices); one undo restores the exact text. A group
     holding a visual is refused, naming it, and nothing is deleted."""
     studio: Studio = studio_copy(SAMPLE_GLIDER)
-    from wingstudio.model.views import Geometry
     studio.session.apply("a second box", lambda d: d.add_collision(
         "fuselage", Geometry.box((0.01, 0.01, 0.01))))
     before = studio.session.doc.to_string()

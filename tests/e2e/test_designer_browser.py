@@ -231,18 +231,18 @@ def test_link_inspector_mass_joint_and_inertia_from_the_meshes(browser, model_co
 
 def test_the_model_tree_selects_and_the_joint_fields_edit(browser, model_copy, start_server,
                                                           shot) -> None:
-    """Click a joint in the model tree: the child link is selected (the element list follows),
-    its joint's limits are fields, and a typed lower limit reaches the document."""
+    """Click a joint in the model tree: the joint is selected (the element list follows), its
+    limits are fields, and a typed lower limit reaches the document."""
     model = model_copy(SAMPLE_GLIDER)
     server = start_server(model)
     page = open_studio(browser, server.url)
     page.get_by_role("button", name="joint elevator_joint (revolute) → elevator").click()
-    page.get_by_text("link elevator", exact=True).first.wait_for(timeout=30_000)
-    lower = field(page, "joint lower (rad)")
+    page.get_by_text("joint elevator_joint").first.wait_for(timeout=30_000)
+    lower = field(page, "lower (rad)")
     lower.fill("-0.3")
     lower.press("Tab")
     wait_until(lambda: server_doc(model).joint("elevator_joint").lower == -0.3, 30,
                "the joint's lower limit")
-    assert page.get_by_label("element").input_value() == "link elevator"
+    assert page.get_by_label("element").input_value() == "joint elevator_joint"
     shot(page, "06-model-tree-joint")
     page.close()

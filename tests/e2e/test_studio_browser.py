@@ -51,9 +51,11 @@ def test_user_path_select_move_regenerate_box_undo_export(
     page = open_studio(browser, server.url + camera.query())
     shot(page, "01-opened")
 
-    # The wing plate lies inside its collision box: let clicks go through boxes, click the plate.
+    # The wing plate lies inside its collision box and its wing's mesh: let clicks go through
+    # boxes and visuals, click the plate.
     show_tab(page, "File")
     page.get_by_label("click selects collisions").uncheck()
+    page.get_by_label("click selects visuals").uncheck()
     show_tab(page, "Edit")
     plate_W = X_WW[:3, 3] + X_WW[:3, :3] @ [-0.25 * wing.chord_m, 0.0, 0.0]
     click_until(page, camera.project(plate_W, page), f"wing {WING}")

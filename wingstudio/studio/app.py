@@ -98,7 +98,9 @@ class Studio:
         self._exported_revision: int | None = None
         gui = server.gui
         gui.configure_theme(control_width="large")
-        self.view = SceneView(server.scene, MeshLibrary(), self._clicked, self._click_added)
+        self.view = SceneView(server.scene, MeshLibrary(), self._clicked, self._click_added,
+                              self._placing_click)
+        self._placed_ray: tuple[tuple[float, ...], tuple[float, ...]] | None = None
         self.problems = self._all_problems(self.view.draw(session.doc, None))
         scale = self.view.scale_m or 1.0
         self.gizmo = SelectionGizmo(server.scene, session,
@@ -311,6 +313,19 @@ class Studio:
         if not self.placing:
             self.toggle(selection, client)
 
+    def _note_placing_click(self, event: viser.SceneClickEvent) -> None:
+        """Remember the ray of a click that places (before placing ends): viser hands the
+        node under it the same click, maybe later, in another thread."""
+        with self.session.lock:
+            if self.placing:
+                self._placed_ray = (tuple(event.ray_origin), tuple(event.ray_direction))
+
+    def _placing_click(self, ray_origin: tuple[float, float, float],
+                       ray_direction: tuple[float, float, float]) -> bool:
+        """Whether a node's click is the one placing takes (so it selects nothing)."""
+        with self.session.lock:
+            return self.placing or self._placed_ray == (tuple(ray_origin), tuple(ray_direction))
+
     def _watch_group(self, group: viser.GuiButtonGroupHandle,
                      actions: dict[str, Callable[[viser.ClientHandle | None], object]]) -> None:
         """Run the action of the button clicked in ``group`` (refusals become notifications)."""
@@ -417,6 +432,7 @@ class Studio:
             self.gizmo.attach(None if placing else self.selected, self.view.X_WL)
 
     def _scene_clicked(self, event: viser.SceneClickEvent) -> None:
+        self._note_placing_click(event)
         if not self.placing or self.selection is None:
             return
         hit = pick_point(event.ray_origin, event.ray_direction, self.view.meshes_W())

@@ -79,6 +79,9 @@ class SceneView:
     meshes: MeshLibrary
     on_select: Callable[[Selection, viser.ClientHandle | None], None]
     on_add: Callable[[Selection, viser.ClientHandle | None], None] | None = None
+    ignores: Callable[[tuple[float, float, float], tuple[float, float, float]], bool] | None = None
+    """Given a click's ray (origin, direction, world), whether it is not a selection (the
+    click that placed an element on a mesh reaches the node under it too)."""
     show_collisions: bool = True
     show_link_frames: bool = True
     show_joint_axes: bool = True
@@ -366,10 +369,12 @@ class SceneView:
         """A plain click selects; with Ctrl (Cmd) or Shift held (viser 1.1.1 filters node
         clicks by the modifiers held) it adds to the selection."""
         def clicked(event: viser.SceneNodePointerEvent) -> None:
-            self.on_select(selection, event.client)
+            if self.ignores is None or not self.ignores(event.ray_origin, event.ray_direction):
+                self.on_select(selection, event.client)
 
         def added(event: viser.SceneNodePointerEvent) -> None:
-            (self.on_add or self.on_select)(selection, event.client)
+            if self.ignores is None or not self.ignores(event.ray_origin, event.ray_direction):
+                (self.on_add or self.on_select)(selection, event.client)
 
         handle.on_click(clicked)  # type: ignore[attr-defined]  # viser: on_click is on a private base of the clickable handles
         for modifier in ADD_MODIFIERS:
