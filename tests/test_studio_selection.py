@@ -67,8 +67,8 @@ def _folder(studio: Studio) -> Path:
 def test_a_visual_is_selected_from_the_tree_and_by_a_click(studio_copy) -> None:
     """A visual is a selection of its own: its tree button selects it (drawn in the selected
     colour, its inspector says what it is and has a button back to its link), a click on its
-    mesh in 3-D selects it and marks its tree button; its mesh takes plain and Ctrl/Shift
-    clicks."""
+    mesh in 3-D selects it and marks its tree button; its mesh takes Ctrl/Shift clicks, and
+    plain ones while no gizmo is shown."""
     studio: Studio = studio_copy(SAMPLE_GLIDER)
     studio.tree.click(ELEVATOR_VISUAL)
     assert studio.selection == Selection.visual("elevator", 0)
@@ -83,9 +83,15 @@ def test_a_visual_is_selected_from_the_tree_and_by_a_click(studio_copy) -> None:
     texts = [m.content for m, _ in studio.inspector._texts]
     assert texts == ["geometry: box 0.04 × 0.02 × 0.012 m  \nmaterial: battery rgba 0.15 0.15 "
                      "0.15 1"]
-    modifiers = {entry.modifier for entry in
-                 studio.view.node("/visual/fuselage/1")._impl.click_cb}
-    assert modifiers == {None, *ADD_MODIFIERS}
+
+    def clicks(node: str) -> set[str | None]:
+        return {entry.modifier for entry in studio.view.node(node)._impl.click_cb}
+
+    # with the gizmo shown, a plain click goes through the meshes (to the gizmo inside them)
+    assert studio.gizmo.shown and clicks("/visual/fuselage/1") == set(ADD_MODIFIERS)
+    studio.deselect()
+    assert not studio.gizmo.shown and clicks("/visual/fuselage/1") == {None, *ADD_MODIFIERS}
+    studio.view.on_select(Selection.visual("fuselage", 1), None)
 
     studio.select(Selection.link("fuselage"))   # what the inspector's "select link" does
     assert studio.tree.selected_labels() == ["select link fuselage"]

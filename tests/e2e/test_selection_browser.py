@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yourdfpy
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 from wingstudio.model import Document
 
@@ -93,6 +94,7 @@ def test_a_visual_and_a_joint_are_selected_from_the_tree_and_by_a_click(
     shot(page, "01-visual-from-the-tree")
 
     _uncheck(page, "click selects collisions")
+    page.get_by_role("button", name="Deselect").click()   # with a gizmo, clicks pass the meshes
     click_until(page, camera.project(_world(X_WL, "wing", (-0.05, -0.1, 0.0)), page),
                 "visual 0 of link wing")
     assert page.get_by_label("element").input_value() == "visual wing #0"
@@ -117,11 +119,12 @@ def test_a_visual_and_a_joint_are_selected_from_the_tree_and_by_a_click(
 
 def test_multi_select_and_one_gizmo_drag_move_the_group_undone_by_one_ctrl_z(
         browser, model_copy, start_server, shot) -> None:
-    """A click on the wing's mesh, a Ctrl+click on the elevator's and a tree click with *add to
-    selection* ticked select three items on three links; the inspector says "3 selected"; one
+    """A click on the wing's mesh, a Ctrl+click on the elevator's plate and a tree click with
+    *add to selection* ticked select three items on three links; the inspector says "3 selected"; one
     drag of the gizmo's x arrow moves all three by the same world translation (the fuselage's
     box, in the world-aligned root link, gives it; the others' new origins are their old ones
-    plus it turned into their links' frames by yourdfpy's forward kinematics); one Ctrl+Z
+    plus it turned into their links' frames by yourdfpy's forward kinematics, the drag
+    along the world's y only); one Ctrl+Z
     gives back the exact file."""
     model = model_copy(SAMPLE_GLIDER)
     original = model.read_text()
@@ -136,14 +139,18 @@ def test_multi_select_and_one_gizmo_drag_move_the_group_undone_by_one_ctrl_z(
 
     click_until(page, camera.project(_world(X_WL, "wing", (-0.05, -0.1, 0.0)), page),
                 "visual 0 of link wing")
+    # the elevator's plate (its force element) is thicker than its mesh: the click finds it
     elevator_W = camera.project(_world(X_WL, "elevator", (-0.02, -0.06, 0.0)), page)
     for _ in range(5):
         time.sleep(1.0)
         page.keyboard.down("Control")
         page.mouse.click(*elevator_W)
         page.keyboard.up("Control")
-        if page.get_by_text("2 selected").count():
+        try:
+            page.get_by_text("2 selected").wait_for(timeout=5_000)
             break
+        except PlaywrightTimeout:
+            continue
     page.get_by_text("2 selected").wait_for(timeout=10_000)
     page.get_by_label("add to selection").check()
     page.get_by_role("button", name="collision fuselage #0: box").click()
@@ -151,18 +158,20 @@ def test_multi_select_and_one_gizmo_drag_move_the_group_undone_by_one_ctrl_z(
     page.get_by_text("Group actions").wait_for(timeout=10_000)
     blue = [page.get_by_role("button", name=name).evaluate(
         "b => getComputedStyle(b).backgroundColor") for name in (
-        "visual wing #0: mesh meshes/wing.stl", ELEVATOR_VISUAL, "collision fuselage #0: box",
+        "visual wing #0: mesh meshes/wing.stl", "force element elevator_force (wing)",
+        "collision fuselage #0: box",
         "select link wing")]
     assert blue[0] == blue[1] == blue[2] != blue[3], blue
     shot(page, "01-three-selected")
 
     members = {"wing": opened.link("wing").visuals[0].origin,
-               "elevator": opened.link("elevator").visuals[0].origin,
+               "elevator": opened.force_element("elevator_force").origin,
                "fuselage": opened.link("fuselage").collisions[0].origin}
     centroid_W = np.mean([_world(X_WL_ref, link, o.xyz) for link, o in members.items()], axis=0)
     gizmo_scale = 0.25 * scale_m
-    grab = camera.project(centroid_W + [0.45 * gizmo_scale, 0.0, 0.0], page)
-    ahead = camera.project(centroid_W + [0.45 * gizmo_scale + 0.05, 0.0, 0.0], page)
+    # the y arrow (the x arrow lies over the wing's plate, which takes the click)
+    grab = camera.project(centroid_W + [0.0, 0.45 * gizmo_scale, 0.0], page)
+    ahead = camera.project(centroid_W + [0.0, 0.45 * gizmo_scale + 0.05, 0.0], page)
     direction = np.subtract(ahead, grab) / np.linalg.norm(np.subtract(ahead, grab))
     page.mouse.move(*grab)
     page.mouse.down()
@@ -176,9 +185,9 @@ def test_multi_select_and_one_gizmo_drag_move_the_group_undone_by_one_ctrl_z(
     moved = server_doc(model)
     delta_W = np.subtract(moved.link("fuselage").collisions[0].origin.xyz,
                           members["fuselage"].xyz)
-    assert delta_W[0] > 0.005 and abs(delta_W[1]) < 1e-9 and abs(delta_W[2]) < 1e-9
+    assert delta_W[1] > 0.005 and abs(delta_W[0]) < 1e-9 and abs(delta_W[2]) < 1e-9
     for link, now in (("wing", moved.link("wing").visuals[0].origin),
-                      ("elevator", moved.link("elevator").visuals[0].origin)):
+                      ("elevator", moved.force_element("elevator_force").origin)):
         R_WL = X_WL_ref[link][:3, :3]
         np.testing.assert_allclose(now.xyz, np.asarray(members[link].xyz) + R_WL.T @ delta_W,
                                    atol=2e-9)
@@ -188,7 +197,7 @@ def test_multi_select_and_one_gizmo_drag_move_the_group_undone_by_one_ctrl_z(
     page.evaluate("document.activeElement && document.activeElement.blur()")
     page.keyboard.press("Control+z")
     wait_until(lambda: _autosave_text(model) == original, 30, "one Ctrl+Z to restore the file")
-    page.get_by_text("3 selected").wait_for(timeout=10_000)   # the group stays selected
+    page.get_by_text("3 selected", exact=True).wait_for(timeout=10_000)   # still selected
     page.close()
 
 

@@ -297,9 +297,16 @@ class Studio:
         self.view.draw(self.session.doc, self.selected)
         self.tree.show(self.selected)
         self.inspector.show_group(self.selected)
-        self.gizmo.attach(None if self.placing else self.selected, self.view.X_WL)
+        self._attach_gizmo(None if self.placing else self.selected)
         if selection is not None and selection.kind == "force_element":
             self.coefficients.show(selection.name)
+
+    def _attach_gizmo(self, selection: list[Selection] | None) -> None:
+        """The gizmo on ``selection``; while it shows, plain clicks go through the visuals (so
+        that its handles inside a mesh can be grabbed)."""
+        self.gizmo.attach(selection, self.view.X_WL)
+        self.view.gizmo_shown = self.gizmo.shown
+        self.view.update_visual_clicks()
 
     def _clicked(self, selection: Selection, client: viser.ClientHandle | None) -> None:
         if self.placing:
@@ -429,7 +436,7 @@ class Studio:
         with self.session.lock:
             self.placing = placing
             self._place.label = "Cancel placing" if placing else "Place on mesh"
-            self.gizmo.attach(None if placing else self.selected, self.view.X_WL)
+            self._attach_gizmo(None if placing else self.selected)
 
     def _scene_clicked(self, event: viser.SceneClickEvent) -> None:
         self._note_placing_click(event)
@@ -539,7 +546,7 @@ class Studio:
         self.tree.update(doc)
         self.tree.show(self.selected)
         if not self.placing and not (change.merge_key or "").startswith("gizmo"):
-            self.gizmo.attach(self.selected, self.view.X_WL)
+            self._attach_gizmo(self.selected)
         _set_content(self._model_md, self._model_text())
         _set_content(self._legend_md, collision_legend(doc))
         self._refresh_document_panel()

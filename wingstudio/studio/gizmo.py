@@ -126,6 +126,11 @@ class SelectionGizmo:
 
     _key: object = None
 
+    @property
+    def shown(self) -> bool:
+        """Whether the gizmo is on the scene."""
+        return self._handle is not None
+
     def moved(self, position_W: np.ndarray, wxyz_W: np.ndarray, merge_key: str = "") -> None:
         """Apply a gizmo pose (world) to the selection's origin in its parent link; for a
         group, move every member by the gizmo's translation since the gesture began."""

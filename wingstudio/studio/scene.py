@@ -5,7 +5,10 @@ incremental: a node whose shape did not change is only moved, so a drag redraws 
 Every selected item (one, or a group) is drawn in :data:`SELECTED_RGB`: a visual mesh, a
 collision (all of a selected link's), a wing plate or thrust marker, a joint's marker and axis.
 A click on a visual mesh, a collision box, a force element or a joint's marker (the sphere at the
-joint's origin) calls ``on_select``; with Ctrl (Cmd) or Shift held, ``on_add``.
+joint's origin) calls ``on_select``; with Ctrl (Cmd) or Shift held, ``on_add``. While the gizmo is
+shown (``gizmo_shown``) a plain click goes through the visual meshes, as if they took no clicks:
+the gizmo (and a box or plate) inside a mesh stays within reach; Ctrl/Shift+click still adds a
+visual.
 
 Example::
 
@@ -64,6 +67,8 @@ class _Drawn:
     handle: viser.SceneNodeHandle
     X_WN: np.ndarray
     visible: bool
+    clicks: tuple[bool, bool] = (False, False)
+    """For a visual: whether it takes plain clicks, and Ctrl/Shift clicks."""
 
 
 @dataclass
@@ -87,6 +92,7 @@ class SceneView:
     show_joint_axes: bool = True
     click_collisions: bool = True
     click_visuals: bool = True
+    gizmo_shown: bool = False
     visual_opacity: float = 1.0
     scale_m: float | None = None
     X_WL: dict[str, np.ndarray] = field(default_factory=dict)
@@ -115,7 +121,24 @@ class SceneView:
         self._collisions(doc, chosen, nodes)
         self._force_elements(doc, chosen, nodes)
         self._sync(nodes)
+        self.update_visual_clicks()
         return problems
+
+    def update_visual_clicks(self) -> None:
+        """Let the visual meshes take the clicks :attr:`click_visuals` and :attr:`gizmo_shown`
+        allow (rebinding a node's click callbacks is a message, not a new mesh)."""
+        plain = self.click_visuals and not self.gizmo_shown
+        for name, drawn in self._drawn.items():
+            if not name.startswith("/visual/"):
+                continue
+            wanted = (plain, self.click_visuals)
+            if drawn.clicks == wanted:
+                continue
+            if any(drawn.clicks):
+                drawn.handle.remove_click_callback("all")  # type: ignore[attr-defined]  # viser: on a private base of the clickable handles
+            link, _, index = name[len("/visual/"):].rpartition("/")
+            self._bind_click(drawn.handle, Selection.visual(link, int(index)), *wanted)
+            drawn.clicks = wanted
 
     def node(self, name: str) -> viser.SceneNodeHandle:
         """The handle drawn under ``name``, e.g. ``/force/LeftWing_force/plate``."""
@@ -139,7 +162,6 @@ class SceneView:
                 nodes: dict[str, _Node]) -> Problem | None:
         X_WV = self.X_WL[visual.link] @ visual.origin.matrix()
         name = f"/visual/{visual.link}/{visual.index}"
-        select = Selection.visual(visual.link, visual.index) if self.click_visuals else None
         rgb = (200, 200, 200)
         opacity = self.visual_opacity
         if visual.rgba is not None:
@@ -151,8 +173,7 @@ class SceneView:
         opacity_or_none = None if opacity >= 1.0 else opacity
         geometry = visual.geometry
         if geometry.kind != "mesh":
-            nodes[name] = self._primitive(geometry, X_WV, rgb, opacity_or_none, select)
-            nodes[name].shape = (*nodes[name].shape, self.click_visuals)
+            nodes[name] = self._primitive(geometry, X_WV, rgb, opacity_or_none, None)
             return None
         mesh, problem = self.meshes.load(doc, visual)
         if mesh is None:
@@ -166,7 +187,7 @@ class SceneView:
             def add_trimesh(n: str, wxyz: np.ndarray, pos: np.ndarray) -> viser.SceneNodeHandle:
                 return self.scene.add_mesh_trimesh(n, mesh, wxyz=wxyz, position=pos)
 
-            nodes[name] = _Node(("glb", id(mesh), self.click_visuals), X_WV, add_trimesh, select)
+            nodes[name] = _Node(("glb", id(mesh)), X_WV, add_trimesh)
             return None
 
         def add_mesh(n: str, wxyz: np.ndarray, pos: np.ndarray) -> viser.SceneNodeHandle:
@@ -175,8 +196,7 @@ class SceneView:
                 side="double", wxyz=wxyz, position=pos,
             )
 
-        nodes[name] = _Node(("mesh", id(mesh), rgb, opacity_or_none, self.click_visuals), X_WV,
-                            add_mesh, select)
+        nodes[name] = _Node(("mesh", id(mesh), rgb, opacity_or_none), X_WV, add_mesh)
         return None
 
     def _primitive(
@@ -365,20 +385,24 @@ class SceneView:
                 self._bind_click(handle, node.select)
             self._drawn[name] = _Drawn(node.shape, handle, node.X_WN, node.visible)
 
-    def _bind_click(self, handle: viser.SceneNodeHandle, selection: Selection) -> None:
+    def _bind_click(self, handle: viser.SceneNodeHandle, selection: Selection,
+                    plain: bool = True, added: bool = True) -> None:
         """A plain click selects; with Ctrl (Cmd) or Shift held (viser 1.1.1 filters node
-        clicks by the modifiers held) it adds to the selection."""
+        clicks by the modifiers held) it adds to the selection. A node bound to neither takes
+        no clicks; one bound only to the modified clicks lets a plain click through to what is
+        behind it."""
         def clicked(event: viser.SceneNodePointerEvent) -> None:
             if self.ignores is None or not self.ignores(event.ray_origin, event.ray_direction):
                 self.on_select(selection, event.client)
 
-        def added(event: viser.SceneNodePointerEvent) -> None:
+        def add(event: viser.SceneNodePointerEvent) -> None:
             if self.ignores is None or not self.ignores(event.ray_origin, event.ray_direction):
                 (self.on_add or self.on_select)(selection, event.client)
 
-        handle.on_click(clicked)  # type: ignore[attr-defined]  # viser: on_click is on a private base of the clickable handles
-        for modifier in ADD_MODIFIERS:
-            handle.on_click(modifier=modifier)(added)  # type: ignore[attr-defined]  # as above
+        if plain:
+            handle.on_click(clicked)  # type: ignore[attr-defined]  # viser: on_click is on a private base of the clickable handles
+        for modifier in ADD_MODIFIERS if added else ():
+            handle.on_click(modifier=modifier)(add)  # type: ignore[attr-defined]  # as above
 
 
 FOV_DEG = 75.0   # viser's default vertical field of view

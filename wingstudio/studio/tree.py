@@ -37,8 +37,9 @@ from wingstudio.model.views import Geometry
 
 from .selection import Selection
 
-SELECTED_COLOR: Literal["blue"] = "blue"
-"""The colour of the selected items' buttons (the others have viser's default)."""
+SELECTED_COLOR: Literal["orange"] = "orange"
+"""The colour of the selected items' buttons, near the scene's amber (the others have viser's
+default, the theme's blue: a blue mark did not stand out)."""
 
 Select = Callable[[Selection | None, viser.ClientHandle | None], None]
 Add = Callable[[Selection, viser.ClientHandle | None], None]
