@@ -26,6 +26,8 @@ from wingstudio.model.views import Geometry
 from wingstudio.studio.app import Studio
 from wingstudio.studio.scene import ADD_MODIFIERS, SELECTED_RGB
 from wingstudio.studio.selection import Selection
+from wingstudio.studio.study_panel import targets_for
+from wingstudio.study.edits import parse_target
 
 ELEVATOR_VISUAL = "visual elevator #0: mesh meshes/elevator.stl"
 ELEVATOR_JOINT = "joint elevator_joint (revolute) → elevator"
@@ -305,3 +307,16 @@ def test_the_tree_keeps_its_folders_and_replaces_only_the_changed_rows(studio_co
     labels = tree.labels()
     assert labels.index(ELEVATOR_JOINT) < labels.index("select link elevator")
     assert labels.index("select link wing") < labels.index(ELEVATOR_JOINT)
+
+
+def test_the_study_panel_offers_a_joints_origin_and_nothing_for_a_visual(studio_copy) -> None:
+    """*Use selection* in the Study panel: a joint offers its origin's x and z (targets the
+    study layer parses), a visual nothing of its own (a visual is not a study target)."""
+    studio: Studio = studio_copy(SAMPLE_GLIDER)
+    doc = studio.session.doc
+    joint = targets_for(Selection.joint("elevator_joint"), doc)
+    assert joint == ["joint.elevator_joint.origin.x", "joint.elevator_joint.origin.z",
+                     "run.speed_mps"]
+    for text in joint:
+        parse_target(text, doc)
+    assert targets_for(Selection.visual("elevator", 0), doc) == ["run.speed_mps"]

@@ -53,6 +53,7 @@ class SelectionGizmo:
         self.group: tuple[Selection, ...] = ()
         self.centroid_W = np.zeros(3)
         self._handle: viser.TransformControlsHandle | None = None
+        self._key: object = None
         self._rotates = False
         self._X_WP = np.eye(4)
         self._X_WL: dict[str, np.ndarray] = {}
@@ -123,8 +124,6 @@ class SelectionGizmo:
             self._handle.wxyz = tf.SO3.from_matrix(R_WG).wxyz
             self._handle.position = p_WG
         self._key = key
-
-    _key: object = None
 
     @property
     def shown(self) -> bool:

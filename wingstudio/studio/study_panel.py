@@ -55,8 +55,10 @@ def targets_for(selection: Selection | None, doc: Any) -> list[str]:
         elif selection.kind == "link":
             if doc.link(name).inertial is not None:
                 out += [f"link.{name}.inertial.x", f"link.{name}.inertial.z", f"link.{name}.mass_kg"]
-        else:
+        elif selection.kind == "collision":
             out += [f"collision.{name}.{selection.index}.origin.{a}" for a in ("x", "z")]
+        elif selection.kind == "joint":
+            out += [f"joint.{name}.origin.{a}" for a in ("x", "z")]
     return [*out, "run.speed_mps"]
 
 
