@@ -4,7 +4,8 @@ Starts the studio (a real viser server on a free port, no browser needed: the sc
 messages are produced either way), selects a wing and replays gizmo moves through the same
 handler a drag calls, then commits inspector entries (a wing's span) through the same path a
 typed value takes, with the tab layout of issue 16 (Edit / Fly / Analyse / File tabs and the
-docked aerodynamics panel). Prints the median and the 95th percentile, the core count and the
+docked aerodynamics panel), then moves a group (every wing and collision selected) by its
+gizmo, one gesture of one undo step. Prints the median and the 95th percentile, the core count and the
 load average; target ≤ 50 ms.
 
     .venv/bin/python benchmarks/bench_studio.py [MODEL]
@@ -65,8 +66,10 @@ def main() -> None:
             studio.inspector.enter("span (m)", span)
             edits_ms.append(1000 * (time.perf_counter() - start))
         assert studio.inspector.field_value("span (m)") == span
+        group_ms, members = _group_moves(studio)
         print(f"model: {model}; {machine()}")
-        for what, samples in (("gizmo move", times_ms), ("inspector entry", edits_ms)):
+        for what, samples in (("gizmo move", times_ms), ("inspector entry", edits_ms),
+                              (f"group move ({members} items)", group_ms)):
             samples.sort()
             print(f"{what} → scene + inspector updated (server side), {len(samples)} times: "
                   f"median {statistics.median(samples):.1f} ms, "
@@ -75,6 +78,27 @@ def main() -> None:
     finally:
         studio.stop()
         shutil.rmtree(work, ignore_errors=True)
+
+
+def _group_moves(studio: Studio) -> tuple[list[float], int]:
+    """Select every wing and collision, replay 100 moves of one gizmo gesture; the times (ms)
+    and the number of items moved."""
+    doc = studio.session.doc
+    group = [Selection.force_element(w.name) for w in doc.wings] + [
+        Selection.collision(lk.name, c.index) for lk in doc.links for c in lk.collisions]
+    studio.select(group[0])
+    for selection in group[1:]:
+        studio.toggle(selection)
+    steps = len(studio.session._undo)
+    c0 = studio.gizmo.centroid_W.copy()
+    wxyz = np.array([1.0, 0.0, 0.0, 0.0])
+    times_ms = []
+    for i in range(100):
+        start = time.perf_counter()
+        studio.gizmo.moved(c0 + np.array([0.001 * (i % 20), 0.0, 0.0]), wxyz, merge_key="group")
+        times_ms.append(1000 * (time.perf_counter() - start))
+    assert len(studio.session._undo) == steps + 1, "a gesture is one undo step"
+    return times_ms, len(group)
 
 
 if __name__ == "__main__":
