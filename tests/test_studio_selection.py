@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -320,3 +321,19 @@ def test_the_study_panel_offers_a_joints_origin_and_nothing_for_a_visual(studio_
     for text in joint:
         parse_target(text, doc)
     assert targets_for(Selection.visual("elevator", 0), doc) == ["run.speed_mps"]
+
+
+def test_the_click_that_places_on_a_mesh_selects_nothing(studio_copy) -> None:
+    """viser hands a click to the node under it and to the scene in separate threads; the
+    node's copy of the click that placed an element (while placing, or just after) selects
+    nothing, and the next click selects again."""
+    studio: Studio = studio_copy(SAMPLE_GLIDER)
+    studio.select(Selection.collision("fuselage", 0))
+    ray = ((0.0, 0.0, 1.0), (0.0, 0.0, -1.0))
+    studio._set_placing(True)
+    assert studio._placing_click(*ray)                      # the node's copy comes first
+    studio._note_placing_click(SimpleNamespace(ray_origin=ray[0], ray_direction=ray[1]))
+    studio._set_placing(False)
+    assert studio._placing_click(*ray)                      # ... or after the placing ended
+    assert not studio._placing_click(*ray)                  # a new click selects
+    assert studio.selection == Selection.collision("fuselage", 0)

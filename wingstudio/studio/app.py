@@ -19,6 +19,7 @@ import concurrent.futures
 import os
 import signal
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Literal
@@ -64,6 +65,7 @@ FLY_START = ("**Start here:** *Fly from trim* finds the trim (inputs and attitud
              "below with the inputs as they are set: at elevator 0 most models are not trimmed "
              "and dive or stall within seconds.")
 AERO_PANEL_WIDTH_PX = 560
+PLACING_TWIN_S = 1.0   # a node's copy of the click that placed comes within this (s)
 MIRROR_TOLERANCE = 0.02   # mirrored links' origins may differ by this (× the model's size)
 DEFAULT_MODEL = sample_model("glider", "glider.urdf")
 BUNDLED_MODELS = {  # the start page's models, by name (sample_models/README.md describes them)
@@ -100,7 +102,7 @@ class Studio:
         gui.configure_theme(control_width="large")
         self.view = SceneView(server.scene, MeshLibrary(), self._clicked, self._click_added,
                               self._placing_click)
-        self._placed_ray: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+        self._placed_ray: tuple[tuple[float, ...], tuple[float, ...], float] | None = None
         self.problems = self._all_problems(self.view.draw(session.doc, None))
         scale = self.view.scale_m or 1.0
         self.gizmo = SelectionGizmo(server.scene, session,
@@ -325,13 +327,19 @@ class Studio:
         node under it the same click, maybe later, in another thread."""
         with self.session.lock:
             if self.placing:
-                self._placed_ray = (tuple(event.ray_origin), tuple(event.ray_direction))
+                self._placed_ray = (tuple(event.ray_origin), tuple(event.ray_direction),
+                                    time.monotonic())
 
     def _placing_click(self, ray_origin: tuple[float, float, float],
                        ray_direction: tuple[float, float, float]) -> bool:
-        """Whether a node's click is the one placing takes (so it selects nothing)."""
+        """Whether a node's click is the one placing takes (so it selects nothing): one
+        while placing, or the placing click's twin arriving within a second after it."""
         with self.session.lock:
-            return self.placing or self._placed_ray == (tuple(ray_origin), tuple(ray_direction))
+            if self.placing:
+                return True
+            placed, self._placed_ray = self._placed_ray, None
+            return placed is not None and placed[:2] == (tuple(ray_origin), tuple(
+                ray_direction)) and time.monotonic() - placed[2] < PLACING_TWIN_S
 
     def _watch_group(self, group: viser.GuiButtonGroupHandle,
                      actions: dict[str, Callable[[viser.ClientHandle | None], object]]) -> None:
