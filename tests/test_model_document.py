@@ -120,6 +120,33 @@ def test_collision_edits_follow_in_views_and_text() -> None:
     assert again.links == doc.links
 
 
+def test_visual_edits_rewrite_only_that_visual_and_keep_its_material() -> None:
+    """``update_visual``: an origin written into a visual that had none (the only added line),
+    a geometry changed in place, the material kept; a bad index or a non-finite origin is
+    refused naming the link and the visual, the text untouched."""
+    text = ("<robot name='r'>\n  <link name='a'>\n    <visual>\n      <geometry>\n"
+            "        <box size='0.1 0.2 0.3'/>\n      </geometry>\n"
+            "      <material name='m'><color rgba='1 0 0 1'/></material>\n    </visual>\n"
+            "  </link>\n</robot>\n")
+    doc = Document.from_string(text)
+    doc.update_visual("a", 0, origin=Origin((0.01, 0, 0), (0, 0.1, 0)))
+    assert [ln for ln in _diff(text, doc.to_string()) if ln.startswith("-")] == []
+    assert [ln[0] + ln[1:].strip() for ln in _diff(text, doc.to_string())] == [
+        '+<origin xyz="0.01 0 0" rpy="0 0.1 0"/>']
+    doc.update_visual("a", 0, geometry=Geometry.box((0.1, 0.2, 0.4)))
+    again = Document.from_string(doc.to_string())
+    visual = again.link("a").visuals[0]
+    assert visual.origin == Origin((0.01, 0.0, 0.0), (0.0, 0.1, 0.0))
+    assert visual.geometry.size == (0.1, 0.2, 0.4)
+    assert visual.rgba == (1.0, 0.0, 0.0, 1.0) and visual.material == "m"
+    before = doc.to_string()
+    with pytest.raises(ModelError, match="link 'a' has no visual 1"):
+        doc.update_visual("a", 1, origin=Origin())
+    with pytest.raises(ModelError, match="link 'a' visual 0: origin must be"):
+        doc.update_visual("a", 0, origin=Origin((math.nan, 0, 0)))
+    assert doc.to_string() == before
+
+
 def test_force_element_add_remove_rename_parent_axis() -> None:
     doc = Document.load(PLANE_URDF)
     doc.add_force_element(Wing("Canard", "Fuselage", Origin((0.15, 0, 0.01)), "NACA0009", 0.05, 0.2, 12, 10))
