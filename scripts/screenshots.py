@@ -21,7 +21,8 @@ ARTIFACTS = ROOT / "test-artifacts" / "studio"
 IMAGES = ROOT / "docs" / "images" / "studio"
 PAGE = ROOT / "docs" / "studio.md"
 BEGIN, END = "<!-- gallery: begin (scripts/screenshots.py) -->", "<!-- gallery: end -->"
-TESTS = ("tests/e2e/test_designer_browser.py", "tests/e2e/test_live_browser.py")
+TESTS = ("tests/e2e/test_designer_browser.py", "tests/e2e/test_live_browser.py",
+         "tests/e2e/test_selection_browser.py")
 
 # (test name, screenshot, caption)
 GALLERY = (
@@ -51,6 +52,12 @@ GALLERY = (
      "After a landing every tab zooms out to the whole flight path"),
     ("test_will_it_fly_shows_the_lateral_modes_and_the_spiral_of_drakes_plane",
      "09-lateral-modes", "“Will it fly?” on Drake's plane: the lateral modes, the spiral unstable"),
+    ("test_multi_select_and_one_gizmo_drag_move_the_group_undone_by_one_ctrl_z",
+     "10-three-selected", "Three items on three links selected (a click, a Ctrl+click, the "
+     "tree's add mode): orange in the tree, the group actions in the inspector"),
+    ("test_multi_select_and_one_gizmo_drag_move_the_group_undone_by_one_ctrl_z",
+     "11-group-moved", "One drag of the group's gizmo moved all three by the same world "
+     "translation"),
 )
 
 

@@ -162,7 +162,7 @@ def test_multi_select_and_one_gizmo_drag_move_the_group_undone_by_one_ctrl_z(
         "collision fuselage #0: box",
         "select link wing")]
     assert blue[0] == blue[1] == blue[2] != blue[3], blue
-    shot(page, "01-three-selected")
+    shot(page, "10-three-selected")
 
     members = {"wing": opened.link("wing").visuals[0].origin,
                "elevator": opened.force_element("elevator_force").origin,
@@ -192,7 +192,7 @@ def test_multi_select_and_one_gizmo_drag_move_the_group_undone_by_one_ctrl_z(
         np.testing.assert_allclose(now.xyz, np.asarray(members[link].xyz) + R_WL.T @ delta_W,
                                    atol=2e-9)
         assert now.rpy == members[link].rpy
-    shot(page, "02-group-moved")
+    shot(page, "11-group-moved")
 
     page.evaluate("document.activeElement && document.activeElement.blur()")
     page.keyboard.press("Control+z")

@@ -583,10 +583,12 @@ def group_text(selections: Sequence[Selection]) -> str:
     movable = sum(s.kind in MOVABLE_KINDS for s in selections)
     deletable = all(s.kind in ("collision", "force_element") for s in selections)
     names = "  \n".join(f"- {s.label}" for s in selections)
-    return (f"**{len(selections)} selected**  \n{names}\n\n"
-            f"*Group actions:* drag the gizmo (at the centroid of the {movable} visuals, "
-            "collisions and force elements) to move them all by the same translation, each in "
-            "its own link's frame (links and joints stay); "
+    move = (f"drag the gizmo (at the centroid of the {movable} visuals, collisions and force "
+            "elements) to move them all by the same translation, each in its own link's frame "
+            "(links and joints stay); " if movable else
+            "no visual, collision or force element to move (links and joints are moved one at "
+            "a time); ")
+    return (f"**{len(selections)} selected**  \n{names}\n\n*Group actions:* {move}"
             + ("*Delete* removes them all" if deletable else
                "*Delete* takes collisions and force elements only")
             + "; each is one undo step. Ctrl/Shift+click (or the tree with *add to selection*) "
