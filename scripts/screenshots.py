@@ -22,7 +22,8 @@ IMAGES = ROOT / "docs" / "images" / "studio"
 PAGE = ROOT / "docs" / "studio.md"
 BEGIN, END = "<!-- gallery: begin (scripts/screenshots.py) -->", "<!-- gallery: end -->"
 TESTS = ("tests/e2e/test_designer_browser.py", "tests/e2e/test_live_browser.py",
-         "tests/e2e/test_selection_browser.py")
+         "tests/e2e/test_selection_browser.py", "tests/e2e/test_snap_browser.py",
+         "tests/e2e/test_from_mesh_browser.py")
 
 # (test name, screenshot, caption)
 GALLERY = (
@@ -58,6 +59,14 @@ GALLERY = (
     ("test_multi_select_and_one_gizmo_drag_move_the_group_undone_by_one_ctrl_z",
      "11-group-moved", "One drag of the group's gizmo moved all three by the same world "
      "translation"),
+    ("test_a_visual_and_a_joint_are_selected_from_the_tree_and_by_a_click",
+     "03-joint-by-a-click", "A joint selected by a click on its marker: its origin, type, axis "
+     "and limits in the inspector"),
+    ("test_place_a_wing_origin_on_the_leading_edges_midpoint",
+     "snapped-to-the-leading-edge-midpoint", "Place on mesh with *edge midpoint*: the wing's "
+     "origin on its leading edge's midpoint, what it snapped to in the notification"),
+    ("test_new_from_mesh_then_save_as", "01-new-from-mesh",
+     "New from mesh: an uploaded STL became links, boxes and proposed wings and a fin"),
 )
 
 
