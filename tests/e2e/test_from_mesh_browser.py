@@ -54,6 +54,7 @@ def test_new_from_mesh_then_save_as(browser, model_copy, start_server, shot,
     shot(page, "01-new-from-mesh")
     show_tab(page, "Edit")
     page.get_by_text(f"airframe — {made}").wait_for(timeout=30_000)   # the model's line
+    page.get_by_text("WingStudio: airframe", exact=True).wait_for(timeout=30_000)  # the panel's title
     page.get_by_text("undo: —").wait_for(timeout=30_000)
     assert page.get_by_role("button", name="Undo").is_disabled()
     doc = Document.load(made)

@@ -669,6 +669,7 @@ class Studio:
             self._new_md.content = ""
             self.view.scale_m = None
             self.session.open(doc, autosave)
+            self.server.gui.set_panel_label(f"WingStudio: {doc.name}")
             self._export_name.value = path.name  # type: ignore[misc]  # viser declares the value setter apart from its getter: mypy sees it read-only
             self._save_as_name.value = _copy_name(doc)  # type: ignore[misc]  # as above
             self._place_camera(self.view.scale_m or 1.0)
