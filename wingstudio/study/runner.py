@@ -322,9 +322,7 @@ def _dispatch(ray: Any, workers: list[_Worker], todo: list[Item], start_worker: 
         ray.wait([w.ping for w in workers], num_returns=len(workers))
         timings["warm_s"] = max(answered(w) for w in workers)
         timings["workers_s"] = time.perf_counter() - t0
-        while queue or any(w.calls for w in workers):
-            for w in workers:
-                feed(w)
+        while queue or any(w.calls for w in workers):   # every worker fed (before, and below)
             _show_busy(progress, workers)
             waiting = [w.ping for w in workers if w.ping is not None] + list(owner)
             ray.wait(waiting, num_returns=1)
