@@ -49,7 +49,7 @@ from .meshes import MeshLibrary
 from .opening import MODEL_SUFFIXES, new_from_mesh, unpack_model
 from .plan_panel import PlanPanel
 from .scene import SceneView, collision_legend, framing
-from .selection import Selection, all_selections, frame_of
+from .selection import Selection, all_selections, frame_of, origin_W
 from .session import Change, EditSession
 from .snapping import MODES, FeatureCache, pick_surface, snap_free_point, snap_hit
 from .study_panel import StudyPanel
@@ -477,12 +477,11 @@ class Studio:
             target = selection.resolve(self.session.doc)
             if target is None or isinstance(target, Link):
                 return
-            X_WP = self.view.X_WL[commands.parent_of(self.session, selection)]
-            p_W = X_WP[:3, :3] @ np.asarray(target.origin.xyz) + X_WP[:3, 3]
-            snap = snap_free_point(p_W, str(self._snap_mode.value), self.view.visual_meshes_L,
-                                   self.view.X_WL, self._features)
+            snap = snap_free_point(origin_W(target, self.view.X_WL), str(self._snap_mode.value),
+                                   self.view.visual_meshes_L, self.view.X_WL, self._features)
             if snap is None:
                 return
+            X_WP = self.view.X_WL[frame_of(target)]
             p_P = X_WP[:3, :3].T @ (snap.point_W - X_WP[:3, 3])
             commands.set_origin(self.session, selection,
                                 Origin(tidy(p_P, digits=6), target.origin.rpy), merge_key)

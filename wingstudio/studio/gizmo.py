@@ -30,7 +30,7 @@ from wingstudio.model.views import Link, Origin
 
 from . import commands
 from .kinematics import tidy
-from .selection import MOVABLE_KINDS, Selection, frame_of
+from .selection import MOVABLE_KINDS, Selection, frame_of, origin_W
 from .session import EditSession
 
 
@@ -108,8 +108,7 @@ class SelectionGizmo:
         for s in members:
             target = s.resolve(doc)
             assert target is not None and not isinstance(target, Link)
-            X_WP = self._X_WL.get(frame_of(target), np.eye(4))
-            points.append(X_WP[:3, :3] @ np.asarray(target.origin.xyz) + X_WP[:3, 3])
+            points.append(origin_W(target, self._X_WL))
         return np.mean(points, axis=0)
 
     def _place(self, key: object, rotates: bool, R_WG: np.ndarray, p_WG: np.ndarray) -> None:

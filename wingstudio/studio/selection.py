@@ -15,8 +15,11 @@ Example::
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
+
+import numpy as np
 
 from wingstudio.model import Document
 from wingstudio.model.views import Collision, ForceElement, Joint, Link, Visual
@@ -107,6 +110,14 @@ def frame_of(target: Selected) -> str:
     if isinstance(target, (Visual, Collision)):
         return target.link
     return target.parent
+
+
+def origin_W(target: Visual | Collision | Joint | ForceElement,
+             X_WL: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Where ``target``'s origin is in the world (``X_WL``: each link's pose in the world; a
+    link missing from it stands at the world origin)."""
+    X_WP = X_WL.get(frame_of(target), np.eye(4))
+    return X_WP[:3, :3] @ np.asarray(target.origin.xyz, dtype=float) + X_WP[:3, 3]
 
 
 def all_selections(doc: Document) -> list[Selection]:
