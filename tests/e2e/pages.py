@@ -99,3 +99,20 @@ def coefficient_status(page) -> str:
 def table_number(page) -> int:
     match = re.search(r"table (\d+)", coefficient_status(page))
     return int(match.group(1)) if match else -1
+
+
+def drag_gizmo_arrow(page, camera, p_W, axis_W, scale_m: float, steps: int = 10) -> None:
+    """Drag the studio gizmo's arrow along ``axis_W`` (a unit vector, world) by 4 px a step, the
+    gizmo standing at ``p_W`` in a model of size ``scale_m`` (the studio draws it 0.25 × the
+    model's size; the arrow is grabbed at 0.45 of that from its centre)."""
+    gizmo_scale = 0.25 * scale_m
+    axis_W = np.asarray(axis_W, dtype=float)
+    grab = camera.project(np.asarray(p_W) + 0.45 * gizmo_scale * axis_W, page)
+    ahead = camera.project(np.asarray(p_W) + (0.45 * gizmo_scale + 0.05) * axis_W, page)
+    direction = np.subtract(ahead, grab) / np.linalg.norm(np.subtract(ahead, grab))
+    page.mouse.move(*grab)
+    page.mouse.down()
+    for step in range(1, steps + 1):
+        page.mouse.move(*(np.asarray(grab) + direction * 4 * step))
+        time.sleep(0.05)
+    page.mouse.up()

@@ -22,6 +22,7 @@ from wingstudio.model import Document
 from .conftest import ROOT, Camera
 from .pages import (
     click_until,
+    drag_gizmo_arrow,
     field,
     open_studio,
     scene_geometry,
@@ -168,17 +169,8 @@ def test_multi_select_and_one_gizmo_drag_move_the_group_undone_by_one_ctrl_z(
                "elevator": opened.force_element("elevator_force").origin,
                "fuselage": opened.link("fuselage").collisions[0].origin}
     centroid_W = np.mean([_world(X_WL_ref, link, o.xyz) for link, o in members.items()], axis=0)
-    gizmo_scale = 0.25 * scale_m
     # the y arrow (the x arrow lies over the wing's plate, which takes the click)
-    grab = camera.project(centroid_W + [0.0, 0.45 * gizmo_scale, 0.0], page)
-    ahead = camera.project(centroid_W + [0.0, 0.45 * gizmo_scale + 0.05, 0.0], page)
-    direction = np.subtract(ahead, grab) / np.linalg.norm(np.subtract(ahead, grab))
-    page.mouse.move(*grab)
-    page.mouse.down()
-    for step in range(1, 11):
-        page.mouse.move(*(np.asarray(grab) + direction * 4 * step))
-        time.sleep(0.05)
-    page.mouse.up()
+    drag_gizmo_arrow(page, camera, centroid_W, (0.0, 1.0, 0.0), scale_m)
     wait_until(lambda: server_doc(model).link("fuselage").collisions[0].origin.xyz
                != members["fuselage"].xyz, 20, "the gizmo to move the group")
     time.sleep(1.5)   # the drag's last updates and the autosave 0.25 s after them

@@ -19,7 +19,7 @@ import trimesh
 from wingstudio.model import Document
 
 from .conftest import ROOT, Camera
-from .pages import open_studio, scene_geometry, server_doc, show_tab, wait_until
+from .pages import drag_gizmo_arrow, open_studio, scene_geometry, server_doc, show_tab, wait_until
 
 pytestmark = pytest.mark.browser
 
@@ -102,17 +102,7 @@ def test_a_gizmo_drop_snaps_to_the_leading_edges_midpoint(browser, model_copy, s
     page.get_by_role("option", name="edge midpoint", exact=True).click()
     page.get_by_label("snap gizmo drops too").check()
     time.sleep(1.0)
-    gizmo_scale = 0.25 * scale_m
-    arrow_W = X_WE[:3, :3] @ [1.0, 0.0, 0.0]
-    grab = camera.project(p_origin_W + 0.45 * gizmo_scale * arrow_W, page)
-    ahead = camera.project(p_origin_W + (0.45 * gizmo_scale + 0.05) * arrow_W, page)
-    direction = np.subtract(ahead, grab) / np.linalg.norm(np.subtract(ahead, grab))
-    page.mouse.move(*grab)
-    page.mouse.down()
-    for step in range(1, 6):
-        page.mouse.move(*(np.asarray(grab) + direction * 4 * step))
-        time.sleep(0.05)
-    page.mouse.up()
+    drag_gizmo_arrow(page, camera, p_origin_W, X_WE[:3, :3] @ [1.0, 0.0, 0.0], scale_m, steps=5)
     page.get_by_text(re.compile(r"to the edge midpoint of wing\.stl")).wait_for(timeout=30_000)
     placed = np.asarray(server_doc(model).force_element(WING).origin.xyz)
     np.testing.assert_allclose(placed, expected_L, atol=1e-6, rtol=0)

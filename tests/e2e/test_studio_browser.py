@@ -11,7 +11,6 @@ import re
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from wingstudio.model import Document, Geometry
@@ -20,6 +19,7 @@ from .conftest import ROOT, Camera
 from .pages import (
     click_until,
     coefficient_status,
+    drag_gizmo_arrow,
     field,
     open_studio,
     row_inputs,
@@ -66,16 +66,7 @@ def test_user_path_select_move_regenerate_box_undo_export(
     # Wait for the first table of the selected wing, then drag the gizmo's x arrow.
     wait_until(lambda: "built in" in coefficient_status(page), 120, "first table")
     tables_before_move = table_number(page)
-    gizmo_scale = 0.25 * scale_m
-    grab = camera.project(p_origin_W + [0.45 * gizmo_scale, 0.0, 0.0], page)
-    ahead = camera.project(p_origin_W + [0.45 * gizmo_scale + 0.05, 0.0, 0.0], page)
-    direction = np.subtract(ahead, grab) / np.linalg.norm(np.subtract(ahead, grab))
-    page.mouse.move(*grab)
-    page.mouse.down()
-    for step in range(1, 11):
-        page.mouse.move(*(np.asarray(grab) + direction * 4 * step))
-        time.sleep(0.05)
-    page.mouse.up()
+    drag_gizmo_arrow(page, camera, p_origin_W, (1.0, 0.0, 0.0), scale_m)
     moved = wait_until(
         lambda: server_doc(model).force_element(WING).origin
         if server_doc(model).force_element(WING).origin != wing.origin else None,
