@@ -240,7 +240,8 @@ def normalise(xy: np.ndarray) -> np.ndarray:
     x_min, x_max = float(xy[:, 0].min()), float(xy[:, 0].max())
     if x_max - x_min <= 0.0:
         raise AirfoilError("airfoil coordinates have zero chord (all x are equal)")
-    return np.column_stack([(xy[:, 0] - x_min), xy[:, 1]]) / (x_max - x_min)
+    unit: np.ndarray = np.column_stack([(xy[:, 0] - x_min), xy[:, 1]]) / (x_max - x_min)
+    return unit
 
 
 # ---------------------------------------------------------------------------------------------

@@ -206,7 +206,8 @@ def dryden_psd(scales: DrydenScales, omega_radps: np.ndarray, speed_mps: float) 
 
     def lateral(sigma: float, L: float) -> np.ndarray:
         x = (L * Om) ** 2
-        return sigma**2 * L / np.pi * (1 + 3 * x) / (1 + x) ** 2
+        phi: np.ndarray = sigma**2 * L / np.pi * (1 + 3 * x) / (1 + x) ** 2
+        return phi
 
     b = s.wingspan_m
     spatial = {

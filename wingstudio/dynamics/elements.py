@@ -232,7 +232,8 @@ class Wing:
     @property
     def p_BS(self) -> np.ndarray:
         """(n, 3) strip centres in the body frame."""
-        return self.X_BE[:3, 3] + np.outer(0.5 * self.span_m * self.eta, self.X_BE[:3, 1])
+        p: np.ndarray = self.X_BE[:3, 3] + np.outer(0.5 * self.span_m * self.eta, self.X_BE[:3, 1])
+        return p
 
     @property
     def damping(self) -> np.ndarray:

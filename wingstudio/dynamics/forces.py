@@ -166,7 +166,8 @@ def wing_load(R_FW: np.ndarray, v_WoA_F: np.ndarray, table: CoefficientFunction)
 def thrust_force(axis_F: np.ndarray, scale_factor: float, u: float, lower: float,
                  upper: float) -> np.ndarray:
     """Thrust ``scale_factor · clamp(u, lower, upper) · axis`` (N), in the frame of ``axis_F``."""
-    return scale_factor * min(max(u, lower), upper) * np.asarray(axis_F, dtype=float)
+    f: np.ndarray = scale_factor * min(max(u, lower), upper) * np.asarray(axis_F, dtype=float)
+    return f
 
 
 def propellor_wrench(axis_F: np.ndarray, scale_thrust: float, scale_moment: float, u: float,

@@ -90,9 +90,10 @@ class LiftDragFit:
 
 def _piecewise(alpha: np.ndarray, slope: float, slope_stall: float, stall: float) -> np.ndarray:
     """The plugin's straight lines: slope inside ±stall, slope_stall beyond, continuous."""
-    return np.where(alpha > stall, slope * stall + slope_stall * (alpha - stall),
-                    np.where(alpha < -stall, -slope * stall + slope_stall * (alpha + stall),
-                             slope * alpha))
+    lines: np.ndarray = np.where(
+        alpha > stall, slope * stall + slope_stall * (alpha - stall),
+        np.where(alpha < -stall, -slope * stall + slope_stall * (alpha + stall), slope * alpha))
+    return lines
 
 
 def fitted_coefficients(fit: LiftDragFit, alpha_rad: np.ndarray) -> np.ndarray:

@@ -62,7 +62,7 @@ def mass_properties(
     if m_total <= 0:
         raise ValueError(f"model {sim.name!r} has no mass: give its links <inertial> elements")
     coms = {b.name: X[b.name][:3, :3] @ b.p_BoBcm_B + X[b.name][:3, 3] for b in sim.bodies}
-    com = sum(b.mass_kg * coms[b.name] for b in sim.bodies) / m_total
+    com = np.asarray(sum(b.mass_kg * coms[b.name] for b in sim.bodies) / m_total, dtype=float)
     inertia = np.zeros((3, 3))
     for b in sim.bodies:
         R = X[b.name][:3, :3]

@@ -44,4 +44,6 @@ def parallel_axis(I_Cm: np.ndarray, mass_kg: float, d: np.ndarray) -> np.ndarray
     ``I_Cm``, with ``d`` the vector between the centre of mass and O (either sense), all in the
     same axes: ``I_O = I_Cm + m(|d|²·1 − d dᵀ)``."""
     d = np.asarray(d, dtype=float)
-    return np.asarray(I_Cm, dtype=float) + mass_kg * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    I_O: np.ndarray = np.asarray(I_Cm, dtype=float) + mass_kg * (
+        float(d @ d) * np.eye(3) - np.outer(d, d))
+    return I_O

@@ -101,7 +101,8 @@ class Variable:
                 np.minimum((u * len(self.values)).astype(int), len(self.values) - 1)]
             return picked
         low, high = self._range()
-        return low + (high - low) * u
+        spread: np.ndarray = low + (high - low) * u
+        return spread
 
     def _range(self) -> tuple[float, float]:
         """``(low, high)`` of a variable given by a range (:func:`read_study` checks it has one)."""
