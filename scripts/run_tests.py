@@ -33,6 +33,8 @@ PR_SET_CHILD_SUBREAPER = 36
 EXIT_GRACE_S = 120.0
 """How long pytest may take between the end of its session and its exit (normally 1-5 s:
 Ray's shutdown, the private Xvfb, the summary)."""
+LEFTOVER_GRACE_S = 3.0
+"""How long what is left after pytest's exit may take to end by itself before it is killed."""
 
 
 def _become_subreaper() -> bool:
@@ -86,8 +88,16 @@ def _reap() -> None:
 
 
 def _kill_leftovers() -> int:
-    """SIGKILL every process left behind, naming each; returns how many there were. Repeated
-    until none are left: a killed process's own children are re-parented here in turn."""
+    """SIGKILL every process left behind, naming each; returns how many there were. Those that
+    end by themselves within ``LEFTOVER_GRACE_S`` are not counted (pytest's own multiprocessing
+    resource tracker ends when pytest does, a moment later). Repeated until none are left: a
+    killed process's own children are re-parented here in turn."""
+    deadline = time.monotonic() + LEFTOVER_GRACE_S
+    while time.monotonic() < deadline:
+        _reap()
+        if not _children():
+            return 0
+        time.sleep(0.1)
     named: set[int] = set()
     for _ in range(50):
         _reap()
