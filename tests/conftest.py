@@ -17,6 +17,17 @@ SAMPLE_GLIDER = SAMPLES / "glider" / "glider.urdf"
 SAMPLE_PLANE = SAMPLES / "plane" / "plane.urdf"
 
 
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """Stop a Ray that a test left running in this process (``run_study`` keeps the Ray it
+    started, as a script's next study wants) while the session is still in control, rather than
+    in Ray's own ``atexit`` handler during interpreter shutdown."""
+    import sys
+
+    ray = sys.modules.get("ray")
+    if ray is not None and ray.is_initialized():
+        ray.shutdown()
+
+
 @pytest.fixture
 def drake_copy(tmp_path: Path) -> Path:
     """A writable copy of Drake's Wingeron folder; returns the copied Plane.URDF."""
