@@ -146,7 +146,8 @@ class Studio:
             with gui.add_folder("View"):
                 self._build_view_panel(gui)
             with gui.add_folder("Help", expand_by_default=False):
-                gui.add_markdown(help_markdown())
+                # image_root: viser 1.1 warns on every image without one, even a data URL
+                gui.add_markdown(help_markdown(), image_root=data_dir("static"))
             self.export = add_export_panel(gui, session, self.notify)
         with self.tab_fly:
             gui.add_markdown(FLY_START)
