@@ -176,10 +176,38 @@ def _worker_setup(parent_pid: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
+EXIT_CLEAN_UP_S = 3.0
+"""How long a worker told to stop gives the ``atexit`` handlers before it leaves anyway."""
+
+
 def _exit_now(signum: int, frame: object) -> None:
-    """Leave at once (a ``SystemExit`` would be caught by the pool and sent back as a result)."""
-    atexit._run_exitfuncs()
+    """Leave at once (a ``SystemExit`` would be caught by the pool and sent back as a result).
+
+    The ``atexit`` handlers run in a thread of their own, given ``EXIT_CLEAN_UP_S``: this handler
+    interrupts the main thread wherever it is, perhaps holding a lock a handler needs (XFOIL's
+    virtual display takes its lock to stop), and run here they would wait for it forever. The
+    worker would never end, and the studio's process would wait for it at its own exit."""
+    clean_up = threading.Thread(target=atexit._run_exitfuncs, daemon=True)
+    clean_up.start()
+    clean_up.join(EXIT_CLEAN_UP_S)
     os._exit(0)
+
+
+def stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
+    """End ``pool`` and its worker now, even in the middle of a job: cancel what is queued,
+    SIGTERM the worker (it cleans up, see :func:`_exit_now`), SIGKILL it if it has not ended
+    within twice that time. The pool's own thread then sees its worker gone and ends, so the
+    interpreter's exit, which joins that thread, does not wait on an abandoned build."""
+    workers = list((getattr(pool, "_processes", None) or {}).values())  # CPython's pid → Process
+    pool.shutdown(wait=False, cancel_futures=True)
+    for worker in workers:
+        if worker.is_alive():
+            worker.terminate()
+    for worker in workers:
+        worker.join(2 * EXIT_CLEAN_UP_S)
+        if worker.is_alive():
+            worker.kill()
+            worker.join()
 
 
 class CoefficientPanel:
@@ -326,10 +354,9 @@ class CoefficientPanel:
         """Stop the worker now; a build in flight is abandoned (its XFOIL run is killed)."""
         with self._lock:
             self._closed = True
-            if self._pool is not None:
-                self._pool.shutdown(wait=False, cancel_futures=True)
-            for child in multiprocessing.active_children():
-                child.terminate()
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            stop_pool(pool)
 
     def _submit(self, name: str) -> None:
         with self._lock:
