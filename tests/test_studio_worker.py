@@ -40,7 +40,12 @@ def test_stop_pool_ends_a_worker_whose_clean_up_would_deadlock(tmp_path) -> None
     assert len(workers) == 1
     stop_pool(pool)
     worker = workers[0]
-    assert not worker.is_alive()
+    # the pool's own thread may reap the worker first (the two then share its exit status
+    # through the one Process object, a moment apart): wait for the status, a hang guard
+    deadline = time.monotonic() + 60
+    while worker.exitcode is None:
+        assert time.monotonic() < deadline, "the worker did not end"
+        time.sleep(0.05)
     # it left through its own SIGTERM handler (status 0), not the SIGKILL fallback (-9)
     assert worker.exitcode == 0
     # the pool's thread ends too, so this process's exit (which joins it) will not wait
