@@ -66,7 +66,7 @@ def _children(zombies_only: bool = False) -> dict[int, str]:
     return found
 
 
-def _reap_orphans(keep: int) -> None:
+def _reap_orphans(keep: int = 0) -> None:
     """Reap the orphans that have exited (not pytest, ``keep``, which ``Popen`` waits for), so a
     test that waits for a process's death does not see a zombie here."""
     for pid in _children(zombies_only=True):
@@ -77,16 +77,6 @@ def _reap_orphans(keep: int) -> None:
                 pass
 
 
-def _reap() -> None:
-    while True:
-        try:
-            pid, _ = os.waitpid(-1, os.WNOHANG)
-        except ChildProcessError:
-            return
-        if pid == 0:
-            return
-
-
 def _kill_leftovers() -> int:
     """SIGKILL every process left behind, naming each; returns how many there were. Those that
     end by themselves within ``LEFTOVER_GRACE_S`` are not counted (pytest's own multiprocessing
@@ -94,13 +84,13 @@ def _kill_leftovers() -> int:
     killed process's own children are re-parented here in turn."""
     deadline = time.monotonic() + LEFTOVER_GRACE_S
     while time.monotonic() < deadline:
-        _reap()
+        _reap_orphans()
         if not _children():
             return 0
         time.sleep(0.1)
     named: set[int] = set()
     for _ in range(50):
-        _reap()
+        _reap_orphans()
         left = _children()
         if not left:
             return len(named)
