@@ -311,7 +311,7 @@ class CoefficientPanel:
                 self._configs[key] = future.result()
             except Exception as err:  # a crashed worker is shown, then replaced
                 self._configs[key] = f"worker failed: {type(err).__name__}: {err}"
-                self._pool = None
+                self._retire_pool()
             self._show_configuration()
 
     def _show_configuration(self) -> None:
@@ -358,6 +358,14 @@ class CoefficientPanel:
         if pool is not None:
             stop_pool(pool)
 
+    def _retire_pool(self) -> None:
+        """Drop the pool after a failed build (a new one starts with the next build) and let what
+        is left of it end on its own: nothing else refers to it once dropped, not even
+        :meth:`close`."""
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=False)
+
     def _submit(self, name: str) -> None:
         with self._lock:
             if self._closed:
@@ -383,7 +391,7 @@ class CoefficientPanel:
             except Exception as err:  # a crashed worker is shown, then replaced
                 curves = Curves(inputs, Samples.empty(), True, (), "", {}, 0.0,
                                 f"worker failed: {type(err).__name__}: {err}")
-                self._pool = None
+                self._retire_pool()
             self._curves[inputs] = curves
             self.generation += 1
             self._display()
