@@ -173,10 +173,13 @@ def build_bundled_tables(model: Path, cache_dir: Path) -> None:
     """Every table and configuration analysis the studio computes for ``model`` as it is, into
     ``cache_dir``: each wing's table (the coefficient plots, ``Simulation``'s default, the static
     stability), the configuration analysis (AVL) and the tables the simulator flies with it
-    (``aircraft_setup``: the live flight, the plan, *Will it fly?*). The wings of one model are
+    (``aircraft_setup``: the live flight, the plan, *Will it fly?*), and the rolling aircraft's
+    AVL runs that fit the strips' κ and sidewash (``aircraft_simulation``). The wings of one model are
     built in parallel threads (``build_tables``); their XFOIL and AVL runs are processes."""
     from wingstudio.aero import WingSpec, build_tables
+    from wingstudio.aero.derivatives import antisymmetric_factors
     from wingstudio.flight import configuration, configured_tables
+    from wingstudio.flight.mass import body_poses
     from wingstudio.model import Document
 
     sim = Document.load(model).simulation_view()
@@ -184,6 +187,8 @@ def build_bundled_tables(model: Path, cache_dir: Path) -> None:
                  cache_dir=cache_dir)
     config = configuration(sim, cache_dir=cache_dir)
     configured_tables(sim, config, simulator_downwash=True, cache_dir=cache_dir)
+    if not config.approximate:  # the rolling aircraft's AVL runs behind the strips' κ and sidewash
+        antisymmetric_factors(sim, body_poses(sim), config, cache_dir=cache_dir)
 
 
 @pytest.fixture(scope="session")
@@ -238,10 +243,11 @@ def sample_perch_plan(tmp_path_factory: pytest.TempPathFactory):
 
 
 def seed_cache(source: Path, target: Path) -> Path:
-    """``target`` made a coefficient cache that starts with ``source``'s tables and
-    configuration analyses (hard links where the file system allows: the cache replaces a
-    file, never writes into it), without its ``last_run`` program files; returns ``target``."""
-    for kind in ("tables", "configurations"):
+    """``target`` made a coefficient cache that starts with ``source``'s tables, sections'
+    polars, configuration analyses and AVL stability runs (hard links where the file system
+    allows: the cache replaces a file, never writes into it), without its ``last_run`` program
+    files; returns ``target``."""
+    for kind in ("tables", "sections", "configurations", "stability"):
         (target / kind).mkdir(parents=True, exist_ok=True)
         for entry in (source / kind).glob("*"):
             try:
