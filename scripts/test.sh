@@ -11,8 +11,14 @@ echo "test.sh: set-up done after ${SECONDS} s"
 export WINGSTUDIO_CACHE_DIR="${WINGSTUDIO_CACHE_DIR:-$(mktemp -d -t wingstudio-cache.XXXXXX)}"
 .venv/bin/ruff check wingstudio tests examples benchmarks scripts
 echo "test.sh: lint done after ${SECONDS} s"
+# the compiled simulator's cache, written on the core the type check leaves free
+# (scripts/warm_kernels.py says why)
+.venv/bin/python scripts/warm_kernels.py &
+warm=$!
 PYTHON=.venv/bin/python bash scripts/typecheck.sh
 echo "test.sh: type check done after ${SECONDS} s"
+wait "${warm}" || echo "test.sh: warm_kernels.py failed; each test process compiles what it flies"
+echo "test.sh: compiled code cached after ${SECONDS} s"
 # pytest under a runner that kills what the suite leaves running and gives up on a pytest that
 # hangs after its session (scripts/run_tests.py says why)
 status=0
