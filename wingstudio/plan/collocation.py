@@ -102,7 +102,8 @@ class Transcription:
         self.n_g = (self.N - 1) * self.nx
         self._build_bounds()
         self._build_pattern()
-        self._cache: dict[bytes, tuple[np.ndarray, np.ndarray | None]] = {}
+        self._cache: dict[bytes, tuple[np.ndarray, np.ndarray | None,
+                                       tuple[DynamicsSample, DynamicsSample]]] = {}
 
     # --- layout -------------------------------------------------------------------------------
 
@@ -206,34 +207,40 @@ class Transcription:
         """The (N−1)·n_x defects, and with ``jacobian`` the nonzeros in pattern order.
 
         The last point's values are kept: CasADi asks for the Jacobian several times an
-        iteration (for the constraints and again for the Lagrangian's gradient)."""
+        iteration (for the constraints and again for the Lagrangian's gradient), and IPOPT asks
+        for the Jacobian at the point whose defects its line search accepted: the knots' and
+        midpoints' dynamics of those defects start the Jacobian's differences."""
         key = np.asarray(w, float).tobytes()
         cached = self._cache.get(key)
         if cached is None or (jacobian and cached[1] is None):
-            cached = self._defects(np.asarray(w, float), jacobian)
+            cached = self._defects(np.asarray(w, float), jacobian,
+                                   None if cached is None else cached[2])
             self._cache = {key: cached}
-        g, values = cached
+        g, values, _ = cached
         if jacobian:
             assert values is not None  # computed with the Jacobian above
             return g.copy(), values.copy()
         return g.copy()
 
-    def _defects(self, w: np.ndarray, jacobian: bool) -> tuple[np.ndarray, np.ndarray | None]:
-        """The defects and, with ``jacobian``, the Jacobian's nonzeros (else None)."""
+    def _defects(self, w: np.ndarray, jacobian: bool,
+                 base: tuple[DynamicsSample, DynamicsSample] | None = None
+                 ) -> tuple[np.ndarray, np.ndarray | None, tuple[DynamicsSample, DynamicsSample]]:
+        """The defects and, with ``jacobian``, the Jacobian's nonzeros (else None), and the
+        knots' and midpoints' samples; ``base``: those samples made at ``w`` already."""
         X, U, h = self.unpack(w)
         A = self.servo_accelerations(U, h)
         A_pad = np.vstack([A, A[-1:]])
-        knots = self.dyn.sample(X, U, jacobian)
+        knots = self.dyn.sample(X, U, jacobian, None if base is None else base[0])
         fL = knots.f(A_pad)[:-1]                    # f(x_k, u_k, A_k)
         fR = knots.f(np.vstack([A[:1], A]))[1:]     # f(x_k+1, u_k+1, A_k)
         Xc = 0.5 * (X[:-1] + X[1:]) + h / 8 * (fL - fR)
         Uc = 0.5 * (U[:-1] + U[1:])
-        mids = self.dyn.sample(Xc, Uc, jacobian)
+        mids = self.dyn.sample(Xc, Uc, jacobian, None if base is None else base[1])
         fC = mids.f(A)
         g = X[1:] - X[:-1] - h / 6 * (fL + 4 * fC + fR)
         if not jacobian:
-            return g.ravel(), None
-        return g.ravel(), self._jacobian_values(knots, mids, A, X, U, h, fL, fR, fC)
+            return g.ravel(), None, (knots, mids)
+        return g.ravel(), self._jacobian_values(knots, mids, A, X, U, h, fL, fR, fC), (knots, mids)
 
     def _jacobian_values(self, knots: DynamicsSample, mids: DynamicsSample, A: np.ndarray,
                          X: np.ndarray, U: np.ndarray, h: float, fL: np.ndarray, fR: np.ndarray,

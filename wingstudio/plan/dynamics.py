@@ -33,12 +33,15 @@ __all__ = ["PlanarDynamics", "DynamicsSample"]
 @dataclass
 class DynamicsSample:
     """``f0`` (P×n_x) and ``S`` (P×n_x×n_a) at P points; with ``jacobian=True`` also their
-    derivatives with respect to ``z = [x, u]``: ``f0_z`` (P×n_x×n_z), ``S_z`` (P×n_x×n_a×n_z)."""
+    derivatives with respect to ``z = [x, u]``: ``f0_z`` (P×n_x×n_z), ``S_z`` (P×n_x×n_a×n_z).
+    ``D`` (P×n_q×n_a): each point's accelerations per unit hinge torque, which a Jacobian at the
+    same points starts from (:meth:`PlanarDynamics.sample`'s ``base``)."""
 
     f0: np.ndarray
     S: np.ndarray
     f0_z: np.ndarray | None = None
     S_z: np.ndarray | None = None
+    D: np.ndarray | None = None
 
     def f(self, A: np.ndarray) -> np.ndarray:
         """``f0 + S·A`` with ``A`` (P×n_a) the prescribed joint accelerations."""
@@ -245,19 +248,28 @@ class PlanarDynamics:
         f_b, _, _ = self._point(x, u)
         return bool(np.array_equal(f_a[self.n_q:], f_b[self.n_q:]))
 
-    def sample(self, X: np.ndarray, U: np.ndarray, jacobian: bool = False) -> DynamicsSample:
+    def sample(self, X: np.ndarray, U: np.ndarray, jacobian: bool = False,
+               base: DynamicsSample | None = None) -> DynamicsSample:
         """``f0``, ``S`` (and with ``jacobian`` their forward-difference derivatives in ``[x, u]``)
-        at the rows of ``X`` (P×n_x) and ``U`` (P×n_u)."""
+        at the rows of ``X`` (P×n_x) and ``U`` (P×n_u). ``base``: a sample made at these same
+        points already (their ``f0``, ``S`` and ``D`` are taken from it, not flown again: the
+        simulator's accelerations are a function of the state and input, so they are the same
+        figures)."""
         P = len(X)
         f0 = np.empty((P, self.n_x))
         S = np.empty((P, self.n_x, self.n_a))
+        Ds = np.empty((P, self.n_q, self.n_a))
         nz = self.n_x + self.n_u
         f0_z = np.zeros((P, self.n_x, nz)) if jacobian else None
         S_z = np.zeros((P, self.n_x, self.n_a, nz)) if jacobian else None
         columns = [k for k in range(nz) if k not in self._constant_columns]
         for p in range(P):
             z = np.concatenate([X[p], U[p]])
-            f0[p], S[p], D = self._point(X[p], U[p])
+            if base is not None and base.D is not None:
+                f0[p], S[p], D = base.f0[p], base.S[p], base.D[p]
+            else:
+                f0[p], S[p], D = self._point(X[p], U[p])
+            Ds[p] = D
             if f0_z is None or S_z is None:  # no jacobian
                 continue
             for k in columns:
@@ -271,4 +283,4 @@ class PlanarDynamics:
                 S_z[p, :, :, k] = (Sk - S[p]) / d
             # the kinematic rows are exact: d(position)/dt is the rate
             f0_z[p, :self.n_q, :] = self._kinematic_rows
-        return DynamicsSample(f0, S, f0_z, S_z)
+        return DynamicsSample(f0, S, f0_z, S_z, Ds)
