@@ -18,7 +18,15 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-import pytest
+# One BLAS thread per process (unless the caller says otherwise): the suite runs a worker per core
+# (xdist), so OpenBLAS's threads (numpy's and the one CasADi's IPOPT and MUMPS link) only contend
+# for cores the other worker is using, and spin while they wait. Set before any of them is loaded
+# (the controlling process reads this file before it starts the workers, which inherit it; so do
+# the programs a test starts). The sample glider's perching plan: 68.7 -> 63.9 CPU s, 4.1 -> 0.4 of
+# them system time, the same plan bit for bit.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import pytest  # noqa: E402  (after the environment above)
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
