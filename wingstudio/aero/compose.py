@@ -40,7 +40,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.interpolate import PchipInterpolator
 
 __all__ = [
     "BLEND_WIDTH_RAD",
@@ -132,6 +131,8 @@ class Attached:
         beyond_hi = np.maximum(alpha_rad - hi, 0.0)
         tau = EXTRAPOLATION_RAD
         out = []
+        from scipy.interpolate import PchipInterpolator  # 0.9 s to import: when a table is made
+
         for values in (self.CL, self.CD, self.CM):
             interp = PchipInterpolator(self.alpha_rad, values)
             value = interp(inside)
@@ -302,6 +303,8 @@ def attached_from_section(
     dc_l/dα_e ≥ −S/(1 + k·S), which is dC_L/dα ≥ −S. C_D and C_M keep the section's at α_e.
     """
     k = max(1.0 / wing_slope_per_rad - 1.0 / section_slope_per_rad, 0.0)
+    from scipy.interpolate import PchipInterpolator  # 0.9 s to import: when a table is made
+
     fine = np.linspace(alpha_e_rad[0], alpha_e_rad[-1], 20 * len(alpha_e_rad))
     cl_f, cd_f, cm_f = (PchipInterpolator(alpha_e_rad, v)(fine) for v in (cl, cd, cm))
     if max_rate_per_rad is not None:
