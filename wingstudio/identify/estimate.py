@@ -53,7 +53,6 @@ from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
-from scipy.signal import butter, filtfilt, savgol_filter
 
 from wingstudio.constants import GRAVITY_MPS2
 from wingstudio.dynamics import DivergenceError, State
@@ -125,6 +124,8 @@ def _lowpass(x: np.ndarray, dt_s: float, cutoff_hz: float) -> np.ndarray:
     nyquist = 0.5 / dt_s
     if cutoff_hz >= 0.9 * nyquist or len(x) < 30:
         return x
+    from scipy.signal import butter, filtfilt  # 0.6 s to import: not when the studio opens
+
     b, a = butter(2, cutoff_hz / nyquist)
     out: np.ndarray = filtfilt(b, a, x, axis=0)
     return out
@@ -303,6 +304,8 @@ def _equation_data(model: ReplayModel, data: Measurements, max_samples: int) -> 
     vx, vz = _dense(data, "vx"), _dense(data, "vz")
     ax_b, az_b = _dense(data, "accel_x"), _dense(data, "accel_z")
     window = max(5, int(round(0.1 / dt)) | 1)
+    from scipy.signal import savgol_filter  # 0.6 s to import: not when the studio opens
+
     def smooth(x: np.ndarray) -> np.ndarray:
         out: np.ndarray = savgol_filter(x, window, 2) if len(x) > window else x
         return out
