@@ -213,8 +213,11 @@ def post_stall(
 def blend_weight(
     alpha_rad: np.ndarray, stall_rad: float, width_rad: float = BLEND_WIDTH_RAD
 ) -> np.ndarray:
-    """0 inside ±α_s, 1 beyond ±(α_s + Δ), smoothstep 3t² − 2t³ between (C¹)."""
-    t: npt.NDArray[np.float64] = np.clip((np.abs(alpha_rad) - stall_rad) / width_rad, 0.0, 1.0)
+    """0 inside ±α_s, 1 beyond ±(α_s + Δ), smoothstep 3t² − 2t³ between (C¹). Written in
+    ufuncs (``np.minimum``/``np.maximum``, not ``np.clip``, the same values) so that it also
+    takes a float inside numba (the simulator's kernel compiles the control increments)."""
+    t: npt.NDArray[np.float64] = np.minimum(np.maximum(
+        (np.abs(alpha_rad) - stall_rad) / width_rad, 0.0), 1.0)
     return t * t * (3.0 - 2.0 * t)
 
 

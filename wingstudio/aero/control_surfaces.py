@@ -20,7 +20,7 @@ from . import compose
 from .config_types import ControlDerivatives
 
 __all__ = ["LINEAR_DEFLECTION_RAD", "PLATE_DEFLECTION_RAD", "control_surface_coefficients",
-           "drake_panel"]
+           "drake_panel", "flap_increments"]
 
 LINEAR_DEFLECTION_RAD = float(np.radians(10.0))
 """Up to this |δ| a control's increments are AVL's derivatives times δ."""
@@ -66,28 +66,38 @@ def control_surface_coefficients(
     of chord ratio c_f/c at α − δ, minus the same panel undeflected, its normal force at the
     flap's mid chord (0.75 − c_f/2c chords behind the quarter chord) — the panel model Drake
     used. Blend weight :func:`compose.blend_weight` (smoothstep) from
-    :data:`LINEAR_DEFLECTION_RAD` to :data:`PLATE_DEFLECTION_RAD`. Where
-    ``derivatives.drake_panel`` (per row when the fields are arrays), Drake's linearised panel
-    instead, at every deflection (:func:`_drake_panel_increments`).
+    :data:`LINEAR_DEFLECTION_RAD` to :data:`PLATE_DEFLECTION_RAD` (:func:`flap_increments`).
+    Where ``derivatives.drake_panel`` (per row when the fields are arrays), Drake's linearised
+    panel instead, at every deflection (:func:`_drake_panel_increments`).
     """
     alpha = np.asarray(alpha_rad, dtype=float)
     delta = np.asarray(delta_rad, dtype=float)
     ratio = derivatives.flap_chord_ratio
     drake = np.asarray(derivatives.drake_panel, dtype=bool)
-    linear = (
-        derivatives.dCL_ddelta_per_rad * delta,
-        derivatives.dCD_ddelta_per_rad * delta,
-        derivatives.dCm_ddelta_per_rad * delta,
-    )
-    cl_d, cd_d = compose.flat_plate(alpha - delta)
-    cl_0, cd_0 = compose.flat_plate(alpha)
-    d_cl, d_cd = ratio * (cl_d - cl_0), ratio * (cd_d - cd_0)
-    d_cn = d_cl * np.cos(alpha) + d_cd * np.sin(alpha)
-    plate = (d_cl, d_cd, -d_cn * (0.75 - 0.5 * ratio))
-    w = compose.blend_weight(delta, LINEAR_DEFLECTION_RAD, PLATE_DEFLECTION_RAD - LINEAR_DEFLECTION_RAD)
-    blended = tuple((1.0 - w) * a + w * b for a, b in zip(linear, plate, strict=True))
+    blended = flap_increments(alpha, delta, ratio, derivatives.dCL_ddelta_per_rad,
+                              derivatives.dCD_ddelta_per_rad, derivatives.dCm_ddelta_per_rad)
     if not np.any(drake):
         return blended
     panel = _drake_panel_increments(alpha, delta, ratio)
     d_l, d_d, d_m = (np.where(drake, p, b) for p, b in zip(panel, blended, strict=True))
     return d_l, d_d, d_m
+
+
+def flap_increments(alpha: np.ndarray, delta: np.ndarray, ratio: np.ndarray | float,
+                    dCL_ddelta: np.ndarray | float, dCD_ddelta: np.ndarray | float,
+                    dCm_ddelta: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`control_surface_coefficients` of a flap that is not Drake's panel, from the
+    derivatives' fields (``ratio`` c_f/c, the three derivatives per rad): the linear increments
+    ``derivative·δ`` blended into the flat-plate panel's by :func:`compose.blend_weight` of δ.
+    Written in operators and NumPy ufuncs only: it takes arrays here, and the simulator's kernel
+    compiles it as it is for one strip row at a time (``wingstudio.dynamics.kernel``), so the
+    increments the simulator flies at each strip's α are this formula, bit for bit."""
+    cl_d, cd_d = compose.flat_plate(alpha - delta)
+    cl_0, cd_0 = compose.flat_plate(alpha)
+    d_cl, d_cd = ratio * (cl_d - cl_0), ratio * (cd_d - cd_0)
+    d_cn = d_cl * np.cos(alpha) + d_cd * np.sin(alpha)
+    d_cm = -d_cn * (0.75 - 0.5 * ratio)
+    w = compose.blend_weight(delta, LINEAR_DEFLECTION_RAD, PLATE_DEFLECTION_RAD - LINEAR_DEFLECTION_RAD)
+    return ((1.0 - w) * (dCL_ddelta * delta) + w * d_cl,
+            (1.0 - w) * (dCD_ddelta * delta) + w * d_cd,
+            (1.0 - w) * (dCm_ddelta * delta) + w * d_cm)

@@ -2,11 +2,9 @@
 
 :class:`Air` fills the kernel-array layout's ``row_in`` (and ``body_in``) from the air's velocity
 at every strip and body-drag point (the steady wind, an :class:`~.atmosphere.Atmosphere`'s gusts
-and turbulence, each thruster's slipstream, :mod:`.propwash`), sets the ground-effect factors
-from each wing's height, and turns the flow for the control-derivative increments (the downwash
-and the antisymmetric angles of :mod:`.kernel`, at the α of a flow-only pass). It reads the
-poses of the layout's last kinematics and, for the slipstream, the DART bodies it is given (the
-simulation owns them); it imports no DART.
+and turbulence, each thruster's slipstream, :mod:`.propwash`) and sets the ground-effect
+factors from each wing's height. It reads the poses of the layout's last kinematics and, for
+the slipstream, the DART bodies it is given (the simulation owns them); it imports no DART.
 """
 
 from __future__ import annotations
@@ -156,23 +154,3 @@ class Air:
             drag[lo:hi] = np.divide(1.0 - phi * k_L * k_L, math.pi * aspect * qS * weight,
                                     out=np.zeros_like(weight), where=weight > 0.0)
         bank.set_ground_effect(lift, drag)
-
-    def control_increments(self, time_s: float) -> None:
-        """After a flow-only pass: the flow turned by the downwash (its α history advanced) and
-        the antisymmetric angles, and the control-derivative increments at each row's α into
-        ``row_in``."""
-        K = self._kernel
-        L = self.layout
-        vx = np.ascontiguousarray(L.row_out[:, 0])
-        vz = np.ascontiguousarray(L.row_out[:, 1])
-        if L.downwash_wings:
-            K.downwash_angles(L.row_out, L.refs, L.dw_i, L.dw_f, L.dw_row, time_s,
-                              L.hist_t, L.hist_a, L.hist_n, L.row_in)
-        turned = bool(L.downwash_wings)
-        if L.flags[K.F_ANTISYMMETRIC]:
-            K.antisymmetric_angles(L.row_out, L.bank.row_f, turned, L.row_in)
-            turned = True
-        if L.bank.has_controls:
-            alpha = K.strip_flow_array(vx, vz, np.ascontiguousarray(L.row_in[:, 3]),
-                                       turned)[0]
-            L.bank.control_increments(alpha, L.row_in[:, 4:7])

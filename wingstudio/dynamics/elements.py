@@ -523,6 +523,20 @@ class StripBank:
         self._control_chord = np.array(chord)
         self._control_inputs = np.array(inputs, dtype=int)
         self._control_delta = np.zeros(len(self._control_rows))
+        from . import kernel as K
+
+        # the same per row for the pass, which takes them at each row's α (kernel.control_increments)
+        control = self._control
+        f = self.row_f
+        f[self._control_rows, K.R_CONTROL] = np.where(control.drake_panel, K.CONTROL_DRAKE,
+                                                      K.CONTROL_FLAP)
+        for column, values in ((K.R_FLAP_RATIO, control.flap_chord_ratio),
+                               (K.R_DCL, control.dCL_ddelta_per_rad),
+                               (K.R_DCD, control.dCD_ddelta_per_rad),
+                               (K.R_DCM, control.dCm_ddelta_per_rad),
+                               (K.R_CONTROL_SCALE, self._control_scale),
+                               (K.R_CONTROL_CHORD, self._control_chord)):
+            f[self._control_rows, column] = values
 
     @property
     def has_controls(self) -> bool:
@@ -533,7 +547,10 @@ class StripBank:
         """The deflections (rad) of the derivative-model control surfaces from input vector
         ``u`` (no-op without them)."""
         if self._control_rows is not None:
+            from . import kernel as K
+
             self._control_delta = np.asarray(u, float)[self._control_inputs]
+            self.row_f[self._control_rows, K.R_DELTA] = self._control_delta
 
     def increments_depend_on_alpha(self) -> bool:
         """Whether some derivative-model deflection exceeds
@@ -568,7 +585,10 @@ class StripBank:
         """Write each controlled row's dimensional share of
         :func:`~wingstudio.aero.control_surfaces.control_surface_coefficients` (the one formula of
         a flap's increments) at the row's α (``alpha_rad``, every row) and its surface's
-        deflection into ``out`` (rows × 3: ΔcL, ΔcD, ΔcM)."""
+        deflection into ``out`` (rows × 3: ΔcL, ΔcD, ΔcM): once per input where they do not
+        depend on α; where they do, the pass takes the same formula at every row's α itself
+        (``kernel.control_increments``, from the columns ``_build_controls`` and
+        :meth:`set_deflections` fill)."""
         from wingstudio.aero.control_surfaces import control_surface_coefficients
 
         rows = self._control_rows

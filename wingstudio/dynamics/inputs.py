@@ -224,10 +224,14 @@ class Inputs:
 
     def _set_control_increments(self) -> None:
         """The control-derivative increments: evaluated here once when no deflection is beyond
-        the derivatives' linear range (they do not depend on α there), else before every pass
-        (``increments_per_step``, at each row's α)."""
+        the derivatives' linear range (they do not depend on α there), else by every pass at
+        each row's α (``increments_per_step``: the pass's flag ``F_CONTROL_ALPHA``)."""
+        from . import kernel as K
+
         bank = self.layout.bank
         self.increments_per_step = bank.increments_depend_on_alpha()
+        self.layout.flags[K.F_CONTROL_ALPHA] = self.layout.flags_given[K.F_CONTROL_ALPHA] = \
+            self.increments_per_step
         if bank.has_controls and not self.increments_per_step:
             bank.control_increments(np.zeros(len(bank.body)), self.layout.row_in[:, 4:7])
 

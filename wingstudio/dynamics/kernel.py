@@ -11,8 +11,9 @@ it is imported lazily: by the first ``strip_load`` call or ``Simulation``, never
 writable, else in the user's cache directory (numba's own fallback), else in a ``wingstudio-numba``
 directory under the system's temporary directory; ``NUMBA_CACHE_DIR`` overrides all three. The
 cache is keyed by this file's stamp alone: the functions it compiles from other modules
-(``wingstudio.aero.downwash``) and the constants it takes from them are not in the key, so touch
-this file after editing those.
+(``wingstudio.aero.downwash``, ``wingstudio.aero.control_surfaces`` and the two
+``wingstudio.aero.compose`` functions they call) and the constants it takes from them are not in
+the key, so touch this file after editing those.
 
 Layouts (all C-contiguous; body ``b`` is DART's body index, parents before children):
 
@@ -53,7 +54,10 @@ from typing import Any, TypeVar, cast
 
 import numba
 import numpy as np
+from numba.extending import register_jitable
 
+from ..aero import compose as aero_compose
+from ..aero import control_surfaces as aero_control_surfaces
 from ..aero import downwash as aero_downwash
 
 QUASI_STEADY_LIMIT = 0.5
@@ -77,6 +81,7 @@ __all__ = [
     "body_forces_array",
     "body_pass",
     "body_row",
+    "control_increments",
     "downwash_angle",
     "downwash_angles",
     "generalised_force",
@@ -110,7 +115,13 @@ R_SIDEWASH_GAIN = 23  # ...and the angle it adds per rad of it (signed: left and
 R_ROLL_ROW = 24  # a wing's row left of the plane of symmetry whose antisymmetric α loads a fin...
 R_ROLL_MIRROR = 25  # ...its mirror row...
 R_ROLL_GAIN = 26  # ...and the sidewash per rad of its α over its y (1/m), see antisymmetric_angles
-ROW_F_COLUMNS = 27
+# a row's control surface, whose increments the pass takes at the row's α with flags[F_CONTROL_ALPHA]
+# (control_increments): its kind (CONTROL_NONE, CONTROL_FLAP, CONTROL_DRAKE), c_f/c, the three
+# derivatives per rad, the dimensional scale ½ρS·w_i, the chord (m) and the deflection δ (rad)
+R_CONTROL, R_FLAP_RATIO, R_DCL, R_DCD, R_DCM, R_CONTROL_SCALE, R_CONTROL_CHORD, R_DELTA = \
+    range(27, 35)
+ROW_F_COLUMNS = 35
+CONTROL_NONE, CONTROL_FLAP, CONTROL_DRAKE = 0, 1, 2
 
 # columns of body_f: the point C (body frame), the axis a and the transverse axes e1, e2, then
 # ½ρ times the axial drag area C_A, the cross-flow drag areas K1, K2 and a direction-free C_D·A
@@ -119,8 +130,8 @@ B_AXIAL, B_CROSS1, B_CROSS2, B_ISO = 12, 13, 14, 15
 BODY_F_COLUMNS = 16
 
 # flags of strip_pass
-F_ROOT, F_PASSIVE, F_AIR, F_DOWNWASH, F_INCREMENTS, F_GROUND, F_KINEMATICS_GIVEN, F_FLOW_ONLY = \
-    range(8)
+F_ROOT, F_PASSIVE, F_AIR, F_DOWNWASH, F_INCREMENTS, F_GROUND, F_KINEMATICS_GIVEN = range(7)
+F_CONTROL_ALPHA = 7  # the pass writes each controlled row's increments at its α (control_increments)
 F_WIND = 8  # the steady wind wind_W (world) moves the air at every strip
 F_ANTISYMMETRIC = 9  # the strips' antisymmetric loading, by antisymmetric_angles
 FLAG_COUNT = 10
@@ -320,6 +331,37 @@ def attached_flow(alpha: float) -> float:
     if x >= 1.0:
         return 0.0
     return 1.0 - x * x * (3.0 - 2.0 * x)
+
+
+# the aero layer's increments of a deflected control surface, compiled as they are (the one copy
+# of the formula: wingstudio.aero.control_surfaces); the two wingstudio.aero.compose functions
+# they call are compiled where they are called (numba's register_jitable: plain Python elsewhere)
+register_jitable(aero_compose.flat_plate)
+register_jitable(aero_compose.blend_weight)
+_Increments = Callable[..., tuple[float, float, float]]  # compiled here for one row's floats
+flap_increments = cast(_Increments, _compiled(aero_control_surfaces.flap_increments))
+"""A flap's increments at one row (:func:`wingstudio.aero.control_surfaces.flap_increments`)."""
+drake_panel_increments = cast(_Increments,
+                              _compiled(aero_control_surfaces._drake_panel_increments))
+"""Drake's linearised panel at one row (``wingstudio.aero.control_surfaces``)."""
+
+
+@_compiled
+def control_increments(g: np.ndarray, alpha: float, out: np.ndarray) -> None:
+    """The dimensional control-derivative increments ``(ΔcL, ΔcD, ΔcM)`` of a row with a
+    control surface (``g`` its ``row_f``, ``R_CONTROL`` … ``R_DELTA``) at its α into ``out``:
+    :func:`wingstudio.aero.control_surfaces.control_surface_coefficients` of its deflection (a
+    flap's :func:`flap_increments`, or Drake's panel) times ``½ρS·w_i`` (and the chord for
+    ΔcM), as ``StripBank.control_increments`` writes them from the aero layer's arrays."""
+    delta, ratio = g[R_DELTA], g[R_FLAP_RATIO]
+    if g[R_CONTROL] == CONTROL_DRAKE:
+        dL, dD, dM = drake_panel_increments(alpha, delta, ratio)
+    else:
+        dL, dD, dM = flap_increments(alpha, delta, ratio, g[R_DCL], g[R_DCD], g[R_DCM])
+    scale = g[R_CONTROL_SCALE]
+    out[0] = dL * scale
+    out[1] = dD * scale
+    out[2] = dM * scale * g[R_CONTROL_CHORD]
 
 
 # --- kinematics along the joint tree ------------------------------------------------------------
@@ -656,10 +698,12 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
                hist_n: np.ndarray, body_i: np.ndarray, body_f: np.ndarray, body_in: np.ndarray,
                body_out: np.ndarray) -> int:
     """One step's loads: kinematics (unless ``flags[F_KINEMATICS_GIVEN]``), every strip row's
-    flow (and, unless ``flags[F_FLOW_ONLY]``: with ``flags[F_DOWNWASH]`` the downwash angles at
-    time ``t`` into ``row_in[:, 3]`` by :func:`downwash_angles`, whose arguments ``refs`` …
-    ``hist_n`` are; then each row's α, table coefficients, increments, ground effect and
-    :func:`strip_row` load), the bodies' parasite drag and drag elements (:func:`body_pass` over
+    flow, with ``flags[F_DOWNWASH]`` the downwash angles at time ``t`` into ``row_in[:, 3]`` by
+    :func:`downwash_angles` (whose arguments ``refs`` … ``hist_n`` are), each row's α, table
+    coefficients, increments (with ``flags[F_CONTROL_ALPHA]`` those of a row with a control
+    surface first written into ``row_in[r, 4:7]`` at its α by :func:`control_increments`; else
+    as given), ground effect and
+    :func:`strip_row` load, the bodies' parasite drag and drag elements (:func:`body_pass` over
     ``body_i`` … ``body_out``), the bodies' wrenches (thrust, strips and drag) and their
     generalised force ``tau``. The air at a row is, in its body frame, ``row_in[:, 0:3]`` with
     ``flags[F_AIR]`` and ``R_WBᵀ·wind_W`` with ``flags[F_WIND]``. Returns the status bits
@@ -669,7 +713,8 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
     if not flags[F_KINEMATICS_GIVEN]:
         kinematics(tree_i, tree_f, root, q, v, pose, rel, vel)
     air, downwash, increments = flags[F_AIR] != 0, flags[F_DOWNWASH] != 0, flags[F_INCREMENTS] != 0
-    ground, passive, flow_only = flags[F_GROUND] != 0, flags[F_PASSIVE] != 0, flags[F_FLOW_ONLY] != 0
+    ground, passive = flags[F_GROUND] != 0, flags[F_PASSIVE] != 0
+    control_alpha = flags[F_CONTROL_ALPHA] != 0
     wind = flags[F_WIND] != 0
     status = 0
     wrench[:, :] = thrust
@@ -692,8 +737,6 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
         wy = V6[0] * g[R_Y] + V6[1] * g[R_Y + 1] + V6[2] * g[R_Y + 2]
         out = row_out[r]
         out[0], out[1], out[2] = vx, vz, wy
-    if flow_only:
-        return status
     if downwash:
         downwash_angles(row_out, refs, dw_i, dw_f, dw_row, t, hist_t, hist_a, hist_n, row_in)
     tilt = flags[F_ANTISYMMETRIC] != 0
@@ -719,6 +762,8 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
         cD = (nodes[1, j] + nodes[4, j] * frac) * weight
         cM = (nodes[2, j] + nodes[5, j] * frac) * weight
         if increments:
+            if control_alpha and g[R_CONTROL] != CONTROL_NONE:
+                control_increments(g, alpha, row_in[r, 4:7])
             attached = attached_flow(alpha)
             cL += attached * row_in[r, 4]
             cD += attached * row_in[r, 5]

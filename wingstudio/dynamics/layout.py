@@ -309,16 +309,12 @@ class KernelLayout:
             self.bank.row_f[lo:hi, K.R_QS_CHECK] = 1.0
         self.flags_given = flags.copy()
         self.flags_given[K.F_KINEMATICS_GIVEN] = 1
-        self.flags_flow = self.flags_given.copy()
-        self.flags_flow[K.F_FLOW_ONLY] = 1
         constants = (self.tree_i, self.tree_f, self.bank.row_i, self.bank.row_f,
                      self.bank.nodes)
         self.pass_fast = (*constants, self.flags)
         """The arguments of :func:`.kernel.strip_pass` before ``q``: the pass runs the kinematics."""
         self.pass_given = (*constants, self.flags_given)
         """The same with the kinematics given (run before the pass, for the air at the strips)."""
-        self.pass_flow = (*constants, self.flags_flow)
-        """The same for the flow only (α at every row, no loads)."""
         self.pass_buffers = (self.row_in, self.thrust, self.pose, self.rel, self.vel,
                              self.row_out, self.wrench, self.tau, self.refs, self.dw_i,
                              self.dw_f, self.dw_row, wind_W_mps)
@@ -398,8 +394,7 @@ class KernelLayout:
             s, m = found
             lo, hi = bank.ranges[names.index(fin)]
             bank.row_f[lo:hi, K.R_ROLL_ROW:K.R_ROLL_GAIN + 1] = rows[s], rows[m], gain / p[s, 1]
-        self.flags[K.F_ANTISYMMETRIC] = self.flags_given[K.F_ANTISYMMETRIC] = \
-            self.flags_flow[K.F_ANTISYMMETRIC] = bool(
+        self.flags[K.F_ANTISYMMETRIC] = self.flags_given[K.F_ANTISYMMETRIC] = bool(
                 np.any(bank.row_f[:, K.R_MIRROR] >= 0) or np.any(bank.row_f[:, K.R_SIDEWASH_ROW] >= 0)
                 or np.any(bank.row_f[:, K.R_ROLL_ROW] >= 0))
 

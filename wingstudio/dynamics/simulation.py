@@ -393,7 +393,7 @@ class Simulation:
         if self.inputs.apply(u, self.time_s, force):
             self._loads_valid = False
             self._before_pass = bool(self._air_per_step or self._ground_effect
-                                     or self.inputs.rotor_list or self.inputs.increments_per_step)
+                                     or self.inputs.rotor_list)
 
     # --- state --------------------------------------------------------------------------------
 
@@ -496,9 +496,9 @@ class Simulation:
         """Every strip's load, α and airspeed, and the generalised force ``Σ Jᵀ·wrench`` of the
         strips and thrusters: one ``getPositions`` and one ``getVelocities`` (the divergence
         check's, after a step) into one compiled pass (:func:`.kernel.strip_pass`, which also
-        turns the flow by the downwash and keeps its α history). Wind, propwash and ground
-        effect need the strips' poses first, control derivatives their α: those run the
-        kinematics (and the flow) before the pass."""
+        turns the flow by the downwash, keeps its α history and takes the control-derivative
+        increments at each strip's α). Wind fields, propwash, rotors and ground effect need the
+        strips' poses first: those run the kinematics before the pass."""
         if self._loads_valid:
             return
         if not self.layout.loaded:
@@ -540,9 +540,8 @@ class Simulation:
 
     def _prepare_pass(self, q: np.ndarray, v: np.ndarray) -> None:
         """The kinematics, then the per-row inputs that need them: the rotors' thrust, the air
-        at every strip (an atmosphere or propwash, the wind included), the ground-effect factors
-        and the control-derivative increments (at the α a flow-only pass and the downwash give;
-        :class:`~.air.Air`)."""
+        at every strip (an atmosphere or propwash, the wind included) and the ground-effect
+        factors (:class:`~.air.Air`)."""
         K = self._kernel
         L = self.layout
         K.kinematics(L.tree_i, L.tree_f, int(L.flags[K.F_ROOT]), q, v, L.pose, L.rel, L.vel)
@@ -552,11 +551,6 @@ class Simulation:
             self.air.fill(self.time_s)
         if self._ground_effect:
             self.air.apply_ground_effect()
-        if not self.inputs.increments_per_step:
-            return  # the pass turns the flow by the downwash itself
-        self._strip_pass(*L.pass_flow, q, v, *L.pass_buffers, self.time_s, *L.pass_history,
-                         *L.pass_bodies)
-        self.air.control_increments(self.time_s)
 
     def rotor_points(self) -> dict[str, Any]:
         """Every rotor's :class:`~.powertrain.RotorPoint` (throttle, rpm, thrust, torque, current,
