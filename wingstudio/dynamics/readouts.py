@@ -123,16 +123,17 @@ def applied_force_W(layout: KernelLayout, tau: np.ndarray | None, planar: bool) 
     return np.array(tau[3:6], float)
 
 
-def mechanical_energy_J(skeleton: Any, world: Any, servos: Sequence[Servo]) -> float:
-    """Kinetic plus gravitational energy of the DART ``skeleton`` in its ``world`` plus the servo
-    springs' energy (about their current rest positions), in J: what a passive aircraft must not
-    gain."""
-    q = skeleton.getPositions()
-    spring = sum(s.spring_energy_J(float(q[s.dof]), float(s.joint.getRestPosition(0)))
-                 for s in servos if s.stiffness > 0)
-    g = world.getGravity()
-    com = skeleton.getCOM()
-    return float(skeleton.computeKineticEnergy() - skeleton.getMass() * (g @ com) + spring)
+def mechanical_energy_J(skeleton: Any, mass_kg: float, gravity_W: np.ndarray,
+                        springs: Sequence[Servo]) -> float:
+    """Kinetic plus gravitational energy of the DART ``skeleton`` (its mass ``mass_kg``, its
+    world's gravity ``gravity_W``: constants its simulation reads once) plus the energy of the
+    servo springs ``springs`` (the servos with a stiffness, about their current rest positions),
+    in J: what a passive aircraft must not gain. Read after every step by an energy audit, so
+    in as few DART calls as it takes."""
+    q = skeleton.getPositions().tolist()
+    spring = sum(s.spring_energy_J(q[s.dof], s.joint.getRestPosition(0)) for s in springs)
+    return float(skeleton.computeKineticEnergy() - mass_kg * (gravity_W @ skeleton.getCOM())
+                 + spring)
 
 
 def divergence(time_s: float, state: np.ndarray, position_names: Sequence[str],

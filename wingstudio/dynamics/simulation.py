@@ -315,6 +315,9 @@ class Simulation:
                        propwash, 0.0 if ground_z_m is None else float(ground_z_m))
         """The air at the strips (:class:`~.air.Air`)."""
         self.servos: list[Servo] = self.inputs.servos
+        self._springs = [s for s in self.servos if s.stiffness > 0]
+        self._mass_kg = float(self._skel.getMass())
+        self._gravity_W = self._world.getGravity()
         self.rotors: dict[str, Rotor] = self.inputs.rotors
         """A :class:`~.powertrain.Rotor` for every thruster flying its ``<propeller>``, by name."""
         limit2 = np.full(len(self.position_names), max_rate_radps**2)
@@ -810,4 +813,5 @@ class Simulation:
     def mechanical_energy_J(self) -> float:
         """Kinetic plus gravitational energy of the skeleton plus the servo springs' energy
         (about their current rest positions), in J: what a passive aircraft must not gain."""
-        return readouts.mechanical_energy_J(self._skel, self._world, self.servos)
+        return readouts.mechanical_energy_J(self._skel, self._mass_kg, self._gravity_W,
+                                            self._springs)
