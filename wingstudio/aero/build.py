@@ -35,6 +35,7 @@ import json
 import numbers
 import os
 import tempfile
+import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -344,9 +345,60 @@ def _coordinates(spec: WingSpec, profile: airfoils.Profile) -> np.ndarray:
         raise AeroInputError(f"wing '{spec.name}': {exc}") from exc
 
 
-def _section_xfoil(
-    spec: WingSpec, coords: np.ndarray, stall_deg: float, options: BuildOptions
-) -> _Section:
+def section_key(coords: np.ndarray, reynolds: float, mach: float, stall_deg: float,
+                options: BuildOptions) -> str:
+    """Hash of every input of a section's XFOIL polar: the unit-chord coordinates' bytes, the
+    Reynolds and Mach numbers, the sweep's end and step, XFOIL's version, iterations and timeout,
+    and its templates. Wings that differ only in what the finite-wing and post-stall stages
+    take (a configuration's lift slope for a wing that moved, its span) share the polar."""
+    templates = sorted((xfoil_program.TEMPLATE_DIR).glob("xfoil*"))
+    payload = {
+        "coords": hashlib.sha256(np.ascontiguousarray(coords, dtype=float).tobytes()).hexdigest(),
+        "reynolds": reynolds,
+        "mach": mach,
+        "stall_deg": stall_deg,
+        "step_deg": SECTION_STEP_DEG,
+        "iterations": xfoil_program.DEFAULT_ITERATIONS,
+        "xfoil_timeout_s": options.xfoil_timeout_s,
+        "xfoil": xfoil_program.xfoil_version(options.xfoil_executable),
+        "templates": [_file_digest(t) for t in templates],
+    }
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:32]
+
+
+_POLAR_ARRAYS = ("alpha_deg", "CL", "CD", "CDp", "CM")
+_SECTION_LOCKS: dict[str, threading.Lock] = {}
+_SECTION_LOCKS_GUARD = threading.Lock()
+
+
+def _section_polar(spec: WingSpec, coords: np.ndarray, stall_deg: float, options: BuildOptions
+                   ) -> tuple[xfoil_program.XfoilPolar, bool]:
+    """The section's XFOIL polar and whether it came from the cache (``sections/`` beside
+    ``tables/``, by :func:`section_key`, written atomically like a table): a wing's table is
+    rebuilt whenever the configuration's figures for it change (the wing, or another, moved),
+    and its section, the same airfoil at the same Reynolds number, need not be run again."""
+    if not options.use_cache:
+        return _run_section_polar(spec, coords, stall_deg, options, None)
+    key = section_key(coords, spec.reynolds, spec.mach, stall_deg, options)
+    path = (options.cache_dir or default_cache_dir()) / "sections" / f"{key}.npz"
+    with _SECTION_LOCKS_GUARD:
+        lock = _SECTION_LOCKS.setdefault(str(path), threading.Lock())
+    with lock:  # two wings of one model with the same section, built in parallel: one XFOIL run
+        if path.is_file():
+            try:
+                with np.load(path) as data:
+                    meta = json.loads(str(data["meta"]))
+                    arrays = {name: data[name] for name in _POLAR_ARRAYS}
+                return xfoil_program.XfoilPolar(**arrays, **meta), True
+            except (OSError, ValueError, KeyError, TypeError):
+                pass  # a damaged entry is run again
+        return _run_section_polar(spec, coords, stall_deg, options, path)
+
+
+def _run_section_polar(spec: WingSpec, coords: np.ndarray, stall_deg: float,
+                       options: BuildOptions, path: Path | None
+                       ) -> tuple[xfoil_program.XfoilPolar, bool]:
+    """XFOIL's polar of the section, stored at ``path`` (``None``: not stored)."""
     polar = xfoil_program.run_polar(
         coords,
         spec.reynolds,
@@ -356,9 +408,25 @@ def _section_xfoil(
         timeout_s=options.xfoil_timeout_s,
         executable=options.xfoil_executable,
     )
+    if path is not None:
+        meta = {k: v for k, v in vars(polar).items() if k not in _POLAR_ARRAYS}
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, meta=np.array(json.dumps(meta)),
+                     **{name: getattr(polar, name) for name in _POLAR_ARRAYS})
+        os.replace(tmp, path)
+    return polar, False
+
+
+def _section_xfoil(
+    spec: WingSpec, coords: np.ndarray, stall_deg: float, options: BuildOptions
+) -> _Section:
+    polar, cached = _section_polar(spec, coords, stall_deg, options)
     detail = (
         f"Re {spec.reynolds:.4g}, M {spec.mach:.3f}, {polar.n_requested} angles, "
         f"{polar.n_unconverged} unconverged dropped; {polar.mode}; " + "; ".join(polar.attempts)
+        + ("; the polar of an earlier run of this section, from the cache" if cached else "")
     )
     stage = Stage("section", "XFOIL", polar.version, polar.elapsed_s, False, detail)
     return _Section(
