@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from wingstudio.constants import RHO_KG_M3
-from wingstudio.model.kinematics import parallel_axis
+from wingstudio.model.kinematics import cross3, parallel_axis
 from wingstudio.model.sim import SimJoint, SimModel
 
 from .elements import Servo, Thruster
@@ -246,7 +246,7 @@ class Inputs:
             f, m = t.load(0.0 if k in driven else float(self.u[t.input_index]))
             p = t.X_BE[:3, 3]
             thrust[t.body, 3:] += f
-            thrust[t.body, :3] += np.cross(p, f) + m
+            thrust[t.body, :3] += cross3(p, f) + m
             self._thrust_fixed_B.append((f, m))
         self._thrust_fixed = thrust.copy()  # the wrenches that do not change with the state
 

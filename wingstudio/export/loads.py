@@ -65,6 +65,7 @@ from wingstudio.dynamics.forces import (
     thrust_force,
     wing_load,
 )
+from wingstudio.model.kinematics import cross3
 from wingstudio.model.sim import SimModel
 from wingstudio.model.views import Propellor, Thrust
 
@@ -328,7 +329,7 @@ class ElementLoads:
             R = X[:3, :3]
             p_WC = X[:3, 3] + R @ d.drag.p_BC
             w_W, v_W = (np.asarray(x, float) for x in V_WB[d.body])
-            v_CA_W = v_W + _cross(w_W, p_WC - X[:3, 3]) - np.asarray(wind_W, float)
+            v_CA_W = v_W + cross3(w_W, p_WC - X[:3, 3]) - np.asarray(wind_W, float)
             out.append((d, p_WC, R @ self.drag_force_B(d, R.T @ v_CA_W)))
         return out
 
@@ -346,7 +347,7 @@ class ElementLoads:
         """``(α rad, airspeed m/s)`` of one surface at its origin, its body at pose ``X_WB``
         moving at ``V_WB``."""
         X_WS = X_WB @ self.surface_pose_B(surface, None)
-        v_W = V_WB[1] + _cross(V_WB[0], X_WS[:3, 3] - X_WB[:3, 3]) - wind_W
+        v_W = V_WB[1] + cross3(V_WB[0], X_WS[:3, 3] - X_WB[:3, 3]) - wind_W
         load = self.surface_load(surface.table, X_WS[:3, :3], v_W)
         return float(load.alpha_rad), float(load.airspeed_mps)
 
@@ -397,7 +398,7 @@ class ElementLoads:
 
         def add(body: str, p_W: np.ndarray, f_W: np.ndarray, m_W: np.ndarray) -> None:
             F, M = out.get(body, (np.zeros(3), np.zeros(3)))
-            out[body] = (F + f_W, M + m_W + _cross(p_W - X_WB[body][:3, 3], f_W))
+            out[body] = (F + f_W, M + m_W + cross3(p_W - X_WB[body][:3, 3], f_W))
 
         if self.surfaces:
             p, f, m = self.surface_wrenches_W(X_WB, V_WB, u_c, np.asarray(wind_W_mps, float))
@@ -410,7 +411,7 @@ class ElementLoads:
             V_axial = 0.0
             if t.rotor is not None:
                 w_W, v_W = V_WB[t.body]
-                v_disc = np.asarray(v_W, float) + _cross(np.asarray(w_W, float), R @ t.p_BT) - wind
+                v_disc = np.asarray(v_W, float) + cross3(np.asarray(w_W, float), R @ t.p_BT) - wind
                 V_axial = float(v_disc @ (R @ t.axis_B))
             f_B, m_B = self.thruster_wrench_B(t, u_c, V_axial)
             add(t.body, X_WB[t.body][:3, 3] + R @ t.p_BT, R @ f_B, R @ m_B)
@@ -431,11 +432,6 @@ def _rotor(model: SimModel, element: Thrust | Propellor) -> Any:
         return rotor_of(element, Path(model.base_dir), model.allow_outside, RHO_KG_M3)
     except PropellerDataError as exc:
         raise ExportError(str(exc)) from exc
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a × b`` of two 3-vectors (numpy's general ``cross`` is slow on single vectors)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _function(table: object) -> CoefficientFunction:

@@ -43,10 +43,10 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
+from wingstudio.model.kinematics import cross3
 from wingstudio.model.sim import SimModel
 
 from .common import ExportError
-from .loads import _cross
 
 if TYPE_CHECKING:
     from wingstudio.dynamics import Simulation
@@ -162,7 +162,7 @@ class MujocoAero:
             p_WBcm = data.xipos[self._ids[body]]
             F, M = out.get(body, (np.zeros(3), np.zeros(3)))
             out[body] = (F + load.force_W,
-                         M + load.moment_W + _cross(load.p_WE - p_WBcm, load.force_W))
+                         M + load.moment_W + cross3(load.p_WE - p_WBcm, load.force_W))
         return out
 
     def __call__(self, mj_model: mujoco.MjModel, data: mujoco.MjData) -> None:

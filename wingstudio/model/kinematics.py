@@ -23,7 +23,13 @@ from collections.abc import Iterable, Mapping
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["parallel_axis", "tree_poses"]
+__all__ = ["cross3", "parallel_axis", "tree_poses"]
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a × b`` of two 3-vectors, the same bits as ``np.cross`` (the same products and
+    differences), which is slow on single vectors (its axis handling costs tens of µs)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def tree_poses(names: Iterable[str], parent_of: Mapping[str, tuple[str, np.ndarray]]
