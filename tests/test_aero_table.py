@@ -243,3 +243,27 @@ def test_bad_dat_profile_in_a_wing_is_a_clear_error(tmp_path):
     spec = WingSpec("t.dat", 0.2, 1.0, 10, 10, base_dir=tmp_path, name="Fin")
     with pytest.raises(AeroInputError, match=r"wing 'Fin': .*t\.dat: line 4: 'zero 0'"):
         build_table(spec, tmp_path / "cache")
+
+
+@pytest.mark.xfoil
+def test_a_table_rebuilt_for_another_span_takes_its_sections_polar_from_the_cache(tmp_path):
+    """Issue 25: a wing whose section is unchanged (same airfoil, chord and speed: the same
+    Reynolds number) but whose table must be rebuilt (another span here; a configuration's new
+    lift slope in a design loop) takes the XFOIL polar of the first build from ``sections/``,
+    says so in its section stage, and is bit for bit the table XFOIL gives it afresh; a polar
+    cut short in the cache is run again."""
+    first = build_table(WingSpec("NACA2412", 0.1, 0.5, 10, 10, name="W"), tmp_path / "a",
+                        avl=False)
+    assert "from the cache" not in first.provenance.stages[0].detail
+    entry = next((tmp_path / "a" / "sections").glob("*.npz"))
+    wider = WingSpec("NACA2412", 0.1, 0.6, 10, 10, name="W")
+    cached = build_table(wider, tmp_path / "a", avl=False)
+    fresh = build_table(wider, tmp_path / "b", avl=False)
+    assert cached.provenance.cache == fresh.provenance.cache == "miss"
+    assert "from the cache" in cached.provenance.stages[0].detail
+    assert "from the cache" not in fresh.provenance.stages[0].detail
+    assert all(np.array_equal(a, b) for a, b in zip(cached.grid(), fresh.grid(), strict=True))
+    entry.write_bytes(entry.read_bytes()[:100])
+    again = build_table(WingSpec("NACA2412", 0.1, 0.7, 10, 10, name="W"), tmp_path / "a",
+                        avl=False)
+    assert "from the cache" not in again.provenance.stages[0].detail

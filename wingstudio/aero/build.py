@@ -37,6 +37,7 @@ import os
 import tempfile
 import threading
 import time
+import zipfile
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
@@ -390,7 +391,7 @@ def _section_polar(spec: WingSpec, coords: np.ndarray, stall_deg: float, options
                     meta = json.loads(str(data["meta"]))
                     arrays = {name: data[name] for name in _POLAR_ARRAYS}
                 return xfoil_program.XfoilPolar(**arrays, **meta), True
-            except (OSError, ValueError, KeyError, TypeError):
+            except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile):
                 pass  # a damaged entry is run again
         return _run_section_polar(spec, coords, stall_deg, options, path)
 
