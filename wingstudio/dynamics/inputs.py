@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from wingstudio.constants import RHO_KG_M3
-from wingstudio.model.kinematics import parallel_axis
+from wingstudio.model.kinematics import cross3, parallel_axis
 from wingstudio.model.sim import SimJoint, SimModel
 
 from .elements import Servo, Thruster
@@ -224,10 +224,14 @@ class Inputs:
 
     def _set_control_increments(self) -> None:
         """The control-derivative increments: evaluated here once when no deflection is beyond
-        the derivatives' linear range (they do not depend on α there), else before every pass
-        (``increments_per_step``, at each row's α)."""
+        the derivatives' linear range (they do not depend on α there), else by every pass at
+        each row's α (``increments_per_step``: the pass's flag ``F_CONTROL_ALPHA``)."""
+        from . import kernel as K
+
         bank = self.layout.bank
         self.increments_per_step = bank.increments_depend_on_alpha()
+        self.layout.flags[K.F_CONTROL_ALPHA] = self.layout.flags_given[K.F_CONTROL_ALPHA] = \
+            self.increments_per_step
         if bank.has_controls and not self.increments_per_step:
             bank.control_increments(np.zeros(len(bank.body)), self.layout.row_in[:, 4:7])
 
@@ -242,7 +246,7 @@ class Inputs:
             f, m = t.load(0.0 if k in driven else float(self.u[t.input_index]))
             p = t.X_BE[:3, 3]
             thrust[t.body, 3:] += f
-            thrust[t.body, :3] += np.cross(p, f) + m
+            thrust[t.body, :3] += cross3(p, f) + m
             self._thrust_fixed_B.append((f, m))
         self._thrust_fixed = thrust.copy()  # the wrenches that do not change with the state
 
