@@ -11,6 +11,10 @@ echo "test.sh: set-up done after ${SECONDS} s"
 export WINGSTUDIO_CACHE_DIR="${WINGSTUDIO_CACHE_DIR:-$(mktemp -d -t wingstudio-cache.XXXXXX)}"
 .venv/bin/ruff check wingstudio tests examples benchmarks scripts
 echo "test.sh: lint done after ${SECONDS} s"
+# wingstudio's bytecode, written once: a machine with PYTHONDONTWRITEBYTECODE set (this one)
+# writes none, and each of the suite's hundreds of Python processes (studio servers, their
+# workers, AVL workers, exports killed on purpose) compiled the modules it imports again
+.venv/bin/python -m compileall -q -j 0 wingstudio
 # the compiled simulator's cache, written on the core the type check leaves free
 # (scripts/warm_kernels.py says why)
 .venv/bin/python scripts/warm_kernels.py &
