@@ -10,10 +10,10 @@ for about 25 s; this takes the other), so the test processes find the cache writ
 
 It flies what most of the suite flies, through the public API, for a few steps: the sample plane
 and the sample glider as configured (the downwash), in 3-D and planar, in still air and in a
-wind, with their read-outs, and one measured wind. What it leaves (a rotor's ``powertrain``, the
-per-element formulas a few tests call) is compiled where it is first used, as before: this only
-moves work, it changes no result. It builds the two models' tables in the coefficient cache
-(``$WINGSTUDIO_CACHE_DIR``), which the tests use next.
+wind, with their read-outs, and one measured wind (read, and flown through). What it leaves (a
+rotor's ``powertrain``, the per-element formulas a few tests call) is compiled where it is first
+used, as before: this only moves work, it changes no result. It builds the two models' tables in
+the coefficient cache (``$WINGSTUDIO_CACHE_DIR``), which the tests use next.
 
     .venv/bin/python scripts/warm_kernels.py
 """
@@ -46,6 +46,9 @@ def main() -> int:
                 sim.strip_flow()
     wind = MeasuredWind(np.linspace(0.0, 1.0, 11), np.zeros((11, 2)))
     wind.wind_W(0.5, np.zeros((4, 3)))
+    plane = Document.load(ROOT / "sample_models" / "plane" / "plane.urdf")
+    sim = aircraft_simulation(plane, planar=True, atmosphere=wind)   # the pass's fill in it
+    sim.run(0.02)
     print(f"warm_kernels: the compiled code is cached ({time.perf_counter() - start:.1f} s)")
     return 0
 

@@ -61,6 +61,11 @@ class Air:
         self.atmosphere = atmosphere
         self.propwash = propwash
         self.ground_z_m = ground_z_m
+        # an atmosphere that fills a pass's air in one call of its own (a measured wind's
+        # compiled field, wingstudio.identify.model.MeasuredWind.fill_air) and its scratch
+        self._fill_air = None if propwash else getattr(atmosphere, "fill_air", None)
+        n = len(layout.bank.body) + len(layout.body_drags)
+        self._scratch = (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)))
 
     def _points_W(self, body: np.ndarray, p_B: np.ndarray) -> np.ndarray:
         """The points ``p_B`` fixed in the bodies ``body``, in world (m), from the kinematics of
@@ -126,6 +131,9 @@ class Air:
         """The air at every strip row and body-drag point into the pass's ``row_in`` and
         ``body_in`` (the kinematics of this pass run first)."""
         layout = self.layout
+        if self._fill_air is not None:
+            self._fill_air(time_s, layout, self.wind_W_mps, *self._scratch)
+            return
         layout.row_in[:, :3] = self.at_strips(time_s)
         if layout.body_drags:
             layout.body_in[:] = self._at_bodies(time_s)

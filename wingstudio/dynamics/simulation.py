@@ -283,6 +283,9 @@ class Simulation:
         # the air at the strips filled in before every pass: a field or a slipstream (a steady
         # wind alone, the pass takes from wind_W_mps itself)
         self._air_per_step = bool(atmosphere is not None or propwash)
+        # a field whose reference is the root as the pass's kinematics place it (a measured
+        # wind: identify.model.MeasuredWind.follow), not DART's pose looked up at each step
+        self._reference_in_pass = bool(getattr(atmosphere, "reference_in_pass", False))
         for wanted, module in ((ground, "atmosphere"), (propwash, "propwash")):
             if wanted and importlib.util.find_spec(f"{__package__}.{module}") is None:
                 raise SimulationError(f"{'ground effect' if module == 'atmosphere' else module} "
@@ -546,6 +549,8 @@ class Simulation:
         K = self._kernel
         L = self.layout
         K.kinematics(L.tree_i, L.tree_f, int(L.flags[K.F_ROOT]), q, v, L.pose, L.rel, L.vel)
+        if self._reference_in_pass:
+            self.atmosphere.follow(L.pose)
         if self.inputs.rotor_list:
             self.inputs.update_rotors(self.wind_W_mps, self.atmosphere, self.time_s)
         if self._air_per_step:
@@ -641,9 +646,13 @@ class Simulation:
             if self._field_speed_mps is None:  # the first step from a set state: its own airspeed
                 self._compute_loads()
                 self._field_speed_mps = self._fastest_wing_mps()
-            root = self._bodies[0]
-            self.atmosphere.advance(self.time_s, self.dt_s,
-                                    root.getWorldTransform().translation(), self._field_speed_mps)
+            if self._reference_in_pass:  # the field takes the root from the pass's kinematics
+                self.atmosphere.set_airspeed(self._field_speed_mps)
+            else:
+                root = self._bodies[0]
+                self.atmosphere.advance(self.time_s, self.dt_s,
+                                        root.getWorldTransform().translation(),
+                                        self._field_speed_mps)
             self._loads_valid = False
         joint_forces = self._apply_loads()
         if self.atmosphere is not None:

@@ -50,9 +50,14 @@ class MeasuredWind:
     air data were taken) at the grid times ``t_s``. By Taylor's hypothesis (as the simulator's
     own Dryden turbulence, docs/atmosphere.md) a point Δx ahead of the reference along the path
     (world +x) meets that air Δx/V earlier than the reference: a tail feels the gust the wing felt
-    l/V before."""
+    l/V before.
+
+    The simulator fills a pass's air from it in one compiled call (:meth:`fill_air`) and takes
+    the reference where its own kinematics put the root (:meth:`follow`, ``reference_in_pass``):
+    each step then hands the field only the airspeed it moves past at (:meth:`set_airspeed`)."""
 
     steady = False
+    reference_in_pass = True
 
     def __init__(self, t_s: np.ndarray, wind_xz_mps: np.ndarray) -> None:
         self.t_s = np.asarray(t_s, float)
@@ -60,8 +65,9 @@ class MeasuredWind:
         self._W = np.zeros((len(self.t_s), 3))   # world x, y, z at the grid times
         self._W[:, 0], self._W[:, 2] = self.wind[:, 0], self.wind[:, 1]
         self._wx, self._wz = self.wind[:, 0].copy(), self.wind[:, 1].copy()
-        from .kernel import frozen_wind  # numba: loaded when a measured wind is flown
+        from .kernel import frozen_air, frozen_wind  # numba: loaded when a measured wind is flown
         self._frozen_wind = frozen_wind
+        self._frozen_air = frozen_air
         self._x_ref_m = 0.0
         self._speed_mps = 1.0
 
@@ -69,6 +75,27 @@ class MeasuredWind:
         """Keep where the reference point is and how fast the air passes it."""
         self._x_ref_m = float(p_W_ref[0])
         self._speed_mps = max(float(airspeed_mps), 1.0)
+
+    def set_airspeed(self, airspeed_mps: float) -> None:
+        """How fast the air passes the reference (the reference itself: :meth:`follow`)."""
+        self._speed_mps = max(float(airspeed_mps), 1.0)
+
+    def follow(self, pose: np.ndarray) -> None:
+        """Keep the reference where a pass's kinematics put the root: ``pose[0]`` (flat ``X_WB``
+        rows of :func:`wingstudio.dynamics.kernel.kinematics`, the translation at 9–11)."""
+        self._x_ref_m = float(pose[0, 9])
+
+    def fill_air(self, t_s: float, layout: Any, wind_W_mps: np.ndarray, p_W: np.ndarray,
+                 air_W: np.ndarray, air_B: np.ndarray) -> None:
+        """The air (this field plus the steady ``wind_W_mps``) at every strip row and body-drag
+        point of ``layout`` (a :class:`~wingstudio.dynamics.layout.KernelLayout` whose
+        kinematics ran) into its ``row_in[:, :3]`` and ``body_in``, in the bodies' frames; ``p_W``,
+        ``air_W``, ``air_B`` are scratch (rows + body points) × 3 (compiled,
+        :func:`wingstudio.identify.kernel.frozen_air`)."""
+        bank = layout.bank
+        self._frozen_air(t_s, self._x_ref_m, self._speed_mps, self.t_s, self._wx, self._wz,
+                         wind_W_mps, layout.pose, bank.body, bank.p_BS, layout.row_in,
+                         layout.body_i, layout.body_f, layout.body_in, p_W, air_W, air_B)
 
     def reset(self) -> None:
         """Nothing to reset: the history is given."""
@@ -191,9 +218,10 @@ def fly(built: Built, t0_s: float, root: np.ndarray, joints_q: np.ndarray, joint
     v0 = np.concatenate([root[3:], joints_v])
     sim.set_state(State(t0_s, q0, v0))
     if isinstance(sim.atmosphere, MeasuredWind):
-        # the field's reference where this flight starts: its first loads are read before the
-        # simulator's first advance, which would otherwise find the last flight's reference
-        sim.atmosphere.advance(t0_s, 0.0, sim.root_pose()[:3, 3], float(np.hypot(root[3], root[4])))
+        # the field's airspeed where this flight starts (its reference follows the pass's root):
+        # its first loads are read before the simulator's first step, which would otherwise find
+        # the last flight's
+        sim.atmosphere.set_airspeed(float(np.hypot(root[3], root[4])))
     m = len(U)
     Q = np.empty((m + 1, len(q0)))
     V = np.empty((m + 1, len(q0)))
