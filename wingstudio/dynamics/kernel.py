@@ -91,6 +91,7 @@ __all__ = [
     "strip_row",
     "tilt_share",
     "transport_delay",
+    "largest_of_rows",
     "within_limits",
 ]
 
@@ -769,6 +770,18 @@ def strip_pass(tree_i: np.ndarray, tree_f: np.ndarray, row_i: np.ndarray, row_f:
         if not math.isfinite(tau[k]):
             status |= NOT_FINITE
     return status
+
+
+@_compiled
+def largest_of_rows(row_out: np.ndarray, rows: np.ndarray, column: int) -> float:
+    """``row_out[rows, column].max()`` without numpy's per-call overhead (a NaN wins, as there):
+    the fastest wing's airspeed after every step, for a moving field (``rows`` not empty)."""
+    largest: float = row_out[rows[0], column]
+    for k in range(1, rows.shape[0]):
+        x = row_out[rows[k], column]
+        if x > largest or x != x:
+            largest = x
+    return largest
 
 
 @_compiled

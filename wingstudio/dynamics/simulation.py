@@ -514,12 +514,13 @@ class Simulation:
             v = self._skel.getVelocities()
         else:
             self._v_next = None
+        time_s = self.time_s
         if self._before_pass:
-            self._prepare_pass(q, v)
-            status = self._strip_pass(*self.layout.pass_given, q, v, *self.layout.pass_buffers, self.time_s,
+            self._prepare_pass(q, v, time_s)
+            status = self._strip_pass(*self.layout.pass_given, q, v, *self.layout.pass_buffers, time_s,
                                       *self.layout.pass_history, *self.layout.pass_bodies)
         else:
-            status = self._strip_pass(*self.layout.pass_fast, q, v, *self.layout.pass_buffers, self.time_s,
+            status = self._strip_pass(*self.layout.pass_fast, q, v, *self.layout.pass_buffers, time_s,
                                       *self.layout.pass_history, *self.layout.pass_bodies)
         self._have_loads = self.layout.has_wings
         self._generalised_force = self.layout.tau
@@ -529,7 +530,9 @@ class Simulation:
 
     def _fastest_wing_mps(self) -> float:
         """The largest airspeed at a wing origin in the last loads (m/s); 0 without wings."""
-        return float(self.airspeed_mps.max()) if len(self.wings) else 0.0
+        if not (self._have_loads and self.wings):
+            return 0.0
+        return float(self._kernel.largest_of_rows(self.layout.row_out, self.layout.refs, 4))
 
     def _pass_status(self, status: int) -> None:
         """Act on the status bits of a pass: a load that is not finite stops the run, a wing
@@ -541,7 +544,7 @@ class Simulation:
         if status & K.BEYOND_QUASI_STEADY and load is not None:
             self._warn_quasi_steady(load.q_hat)
 
-    def _prepare_pass(self, q: np.ndarray, v: np.ndarray) -> None:
+    def _prepare_pass(self, q: np.ndarray, v: np.ndarray, time_s: float) -> None:
         """The kinematics, then the per-row inputs that need them: the rotors' thrust, the air
         at every strip (an atmosphere or propwash, the wind included), the ground-effect factors
         and the control-derivative increments (at the α a flow-only pass and the downwash give;
@@ -552,16 +555,16 @@ class Simulation:
         if self._reference_in_pass:
             self.atmosphere.follow(L.pose)
         if self.inputs.rotor_list:
-            self.inputs.update_rotors(self.wind_W_mps, self.atmosphere, self.time_s)
+            self.inputs.update_rotors(self.wind_W_mps, self.atmosphere, time_s)
         if self._air_per_step:
-            self.air.fill(self.time_s)
+            self.air.fill(time_s)
         if self._ground_effect:
             self.air.apply_ground_effect()
         if not self.inputs.increments_per_step:
             return  # the pass turns the flow by the downwash itself
-        self._strip_pass(*L.pass_flow, q, v, *L.pass_buffers, self.time_s, *L.pass_history,
+        self._strip_pass(*L.pass_flow, q, v, *L.pass_buffers, time_s, *L.pass_history,
                          *L.pass_bodies)
-        self.air.control_increments(self.time_s)
+        self.air.control_increments(time_s)
 
     def rotor_points(self) -> dict[str, Any]:
         """Every rotor's :class:`~.powertrain.RotorPoint` (throttle, rpm, thrust, torque, current,
