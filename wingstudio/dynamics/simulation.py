@@ -283,6 +283,9 @@ class Simulation:
         # the air at the strips filled in before every pass: a field or a slipstream (a steady
         # wind alone, the pass takes from wind_W_mps itself)
         self._air_per_step = bool(atmosphere is not None or propwash)
+        # a field whose reference is the root as the pass's kinematics place it (a measured
+        # wind: identify.model.MeasuredWind.follow), not DART's pose looked up at each step
+        self._reference_in_pass = bool(getattr(atmosphere, "reference_in_pass", False))
         for wanted, module in ((ground, "atmosphere"), (propwash, "propwash")):
             if wanted and importlib.util.find_spec(f"{__package__}.{module}") is None:
                 raise SimulationError(f"{'ground effect' if module == 'atmosphere' else module} "
@@ -514,12 +517,13 @@ class Simulation:
             v = self._skel.getVelocities()
         else:
             self._v_next = None
+        time_s = self.time_s
         if self._before_pass:
-            self._prepare_pass(q, v)
-            status = self._strip_pass(*self.layout.pass_given, q, v, *self.layout.pass_buffers, self.time_s,
+            self._prepare_pass(q, v, time_s)
+            status = self._strip_pass(*self.layout.pass_given, q, v, *self.layout.pass_buffers, time_s,
                                       *self.layout.pass_history, *self.layout.pass_bodies)
         else:
-            status = self._strip_pass(*self.layout.pass_fast, q, v, *self.layout.pass_buffers, self.time_s,
+            status = self._strip_pass(*self.layout.pass_fast, q, v, *self.layout.pass_buffers, time_s,
                                       *self.layout.pass_history, *self.layout.pass_bodies)
         self._have_loads = self.layout.has_wings
         self._generalised_force = self.layout.tau
@@ -529,7 +533,9 @@ class Simulation:
 
     def _fastest_wing_mps(self) -> float:
         """The largest airspeed at a wing origin in the last loads (m/s); 0 without wings."""
-        return float(self.airspeed_mps.max()) if len(self.wings) else 0.0
+        if not (self._have_loads and self.wings):
+            return 0.0
+        return float(self._kernel.largest_of_rows(self.layout.row_out, self.layout.refs, 4))
 
     def _pass_status(self, status: int) -> None:
         """Act on the status bits of a pass: a load that is not finite stops the run, a wing
@@ -541,17 +547,19 @@ class Simulation:
         if status & K.BEYOND_QUASI_STEADY and load is not None:
             self._warn_quasi_steady(load.q_hat)
 
-    def _prepare_pass(self, q: np.ndarray, v: np.ndarray) -> None:
+    def _prepare_pass(self, q: np.ndarray, v: np.ndarray, time_s: float) -> None:
         """The kinematics, then the per-row inputs that need them: the rotors' thrust, the air
         at every strip (an atmosphere or propwash, the wind included) and the ground-effect
         factors (:class:`~.air.Air`)."""
         K = self._kernel
         L = self.layout
         K.kinematics(L.tree_i, L.tree_f, int(L.flags[K.F_ROOT]), q, v, L.pose, L.rel, L.vel)
+        if self._reference_in_pass:
+            self.atmosphere.follow(L.pose)
         if self.inputs.rotor_list:
-            self.inputs.update_rotors(self.wind_W_mps, self.atmosphere, self.time_s)
+            self.inputs.update_rotors(self.wind_W_mps, self.atmosphere, time_s)
         if self._air_per_step:
-            self.air.fill(self.time_s)
+            self.air.fill(time_s)
         if self._ground_effect:
             self.air.apply_ground_effect()
 
@@ -638,9 +646,13 @@ class Simulation:
             if self._field_speed_mps is None:  # the first step from a set state: its own airspeed
                 self._compute_loads()
                 self._field_speed_mps = self._fastest_wing_mps()
-            root = self._bodies[0]
-            self.atmosphere.advance(self.time_s, self.dt_s,
-                                    root.getWorldTransform().translation(), self._field_speed_mps)
+            if self._reference_in_pass:  # the field takes the root from the pass's kinematics
+                self.atmosphere.set_airspeed(self._field_speed_mps)
+            else:
+                root = self._bodies[0]
+                self.atmosphere.advance(self.time_s, self.dt_s,
+                                        root.getWorldTransform().translation(),
+                                        self._field_speed_mps)
             self._loads_valid = False
         joint_forces = self._apply_loads()
         if self.atmosphere is not None:
