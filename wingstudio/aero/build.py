@@ -350,10 +350,13 @@ def section_key(coords: np.ndarray, reynolds: float, mach: float, stall_deg: flo
                 options: BuildOptions) -> str:
     """Hash of every input of a section's XFOIL polar: the unit-chord coordinates' bytes, the
     Reynolds and Mach numbers, the sweep's end and step, XFOIL's version, iterations and timeout,
-    and its templates. Wings that differ only in what the finite-wing and post-stall stages
-    take (a configuration's lift slope for a wing that moved, its span) share the polar."""
+    its templates, and :data:`MODEL_VERSION` (the code that runs and reads the sweeps: a change
+    there that bumps it runs XFOIL again, as it did before polars were cached). Wings that
+    differ only in what the finite-wing and post-stall stages take (a configuration's lift slope
+    for a wing that moved, its span) share the polar."""
     templates = sorted((xfoil_program.TEMPLATE_DIR).glob("xfoil*"))
     payload = {
+        "model": MODEL_VERSION,
         "coords": hashlib.sha256(np.ascontiguousarray(coords, dtype=float).tobytes()).hexdigest(),
         "reynolds": reynolds,
         "mach": mach,
@@ -399,7 +402,9 @@ def _section_polar(spec: WingSpec, coords: np.ndarray, stall_deg: float, options
 def _run_section_polar(spec: WingSpec, coords: np.ndarray, stall_deg: float,
                        options: BuildOptions, path: Path | None
                        ) -> tuple[xfoil_program.XfoilPolar, bool]:
-    """XFOIL's polar of the section, stored at ``path`` (``None``: not stored)."""
+    """XFOIL's polar of the section, stored at ``path`` (``None``: not stored) when every sweep
+    ran to its end: a sweep that hung or crashed keeps the angles it converged on and says so
+    in ``polar.warnings``, which is for the table built from it, not for every later one."""
     polar = xfoil_program.run_polar(
         coords,
         spec.reynolds,
@@ -409,14 +414,17 @@ def _run_section_polar(spec: WingSpec, coords: np.ndarray, stall_deg: float,
         timeout_s=options.xfoil_timeout_s,
         executable=options.xfoil_executable,
     )
-    if path is not None:
+    if path is not None and not polar.warnings:
         meta = {k: v for k, v in vars(polar).items() if k not in _POLAR_ARRAYS}
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, meta=np.array(json.dumps(meta)),
-                     **{name: getattr(polar, name) for name in _POLAR_ARRAYS})
-        os.replace(tmp, path)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, meta=np.array(json.dumps(meta)),
+                         **{name: getattr(polar, name) for name in _POLAR_ARRAYS})
+            os.replace(tmp, path)
+        finally:
+            Path(tmp).unlink(missing_ok=True)  # gone after the replace; left by a failed write
     return polar, False
 
 
@@ -427,9 +435,11 @@ def _section_xfoil(
     detail = (
         f"Re {spec.reynolds:.4g}, M {spec.mach:.3f}, {polar.n_requested} angles, "
         f"{polar.n_unconverged} unconverged dropped; {polar.mode}; " + "; ".join(polar.attempts)
-        + ("; the polar of an earlier run of this section, from the cache" if cached else "")
+        + (f"; the polar of an earlier run of this section ({polar.elapsed_s:.1f} s), from the "
+           "cache" if cached else "")
     )
-    stage = Stage("section", "XFOIL", polar.version, polar.elapsed_s, False, detail)
+    stage = Stage("section", "XFOIL", polar.version, 0.0 if cached else polar.elapsed_s, False,
+                  detail)
     return _Section(
         np.radians(polar.alpha_deg),
         polar.CL,
