@@ -19,6 +19,7 @@ echo "test.sh: lint done after ${SECONDS} s"
 # (scripts/warm_kernels.py says why)
 .venv/bin/python scripts/warm_kernels.py &
 warm=$!
+trap 'kill "${warm}" 2>/dev/null || true' EXIT   # a failed type check or a ^C takes it along
 PYTHON=.venv/bin/python bash scripts/typecheck.sh
 echo "test.sh: type check done after ${SECONDS} s"
 wait "${warm}" || echo "test.sh: warm_kernels.py failed; each test process compiles what it flies"

@@ -6,7 +6,9 @@ call (the points, the field, the steady wind and the turn into each body's frame
 layout's own arrays: the simulator's :class:`~wingstudio.dynamics.air.Air` without its per-step
 Python and allocations, the same arithmetic in the same order. Imported by
 :class:`wingstudio.identify.model.MeasuredWind` when one is made, so numba is not loaded by
-``wingstudio --help``; cached on disk as :mod:`wingstudio.dynamics.kernel` is."""
+``wingstudio --help``; cached on disk as :mod:`wingstudio.dynamics.kernel` is, keyed by this
+file's stamp alone: :func:`frozen_air` compiles the kernel's ``points_W`` and ``in_body_frames``
+into itself, so touch this file after editing those (or the kernel's pose layout)."""
 
 from __future__ import annotations
 
