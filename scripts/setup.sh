@@ -35,6 +35,10 @@ want=$(sha256sum pyproject.toml | cut -d' ' -f1)
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   echo "setup: installing Python packages into .venv"
   .venv/bin/python -m pip install --quiet --upgrade pip
-  .venv/bin/python -m pip install --quiet -e '.[test]'
+  # WINGSTUDIO_SETUP_COMPILE=0 (scripts/test.sh): pip does not compile the packages' bytecode;
+  # Python writes it as each module is first imported (unless PYTHONDONTWRITEBYTECODE is set)
+  compile=()
+  [ "${WINGSTUDIO_SETUP_COMPILE:-1}" = 0 ] && compile=(--no-compile)
+  .venv/bin/python -m pip install --quiet "${compile[@]}" -e '.[test]'
   echo "$want" > "$stamp"
 fi

@@ -6,15 +6,18 @@
 # CI log says where the time went.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-WINGSTUDIO_SETUP_REQUIRE_SYSTEM=1 bash scripts/setup.sh
+# Python's bytecode: written as modules are first imported, whatever PYTHONDONTWRITEBYTECODE
+# says (this machine sets it). The suite starts hundreds of Python processes (studio servers,
+# their workers, AVL workers, exports killed on purpose), and with it set each compiled every
+# module it imports again; so the set-up skips pip's compiling of all 15,000 installed files
+# (about 45 s of one core) and the run compiles the 2,000 it imports once (about 5 s), into
+# .venv and the checkout's __pycache__ folders (ignored by git).
+unset PYTHONDONTWRITEBYTECODE
+WINGSTUDIO_SETUP_REQUIRE_SYSTEM=1 WINGSTUDIO_SETUP_COMPILE=0 bash scripts/setup.sh
 echo "test.sh: set-up done after ${SECONDS} s"
 export WINGSTUDIO_CACHE_DIR="${WINGSTUDIO_CACHE_DIR:-$(mktemp -d -t wingstudio-cache.XXXXXX)}"
 .venv/bin/ruff check wingstudio tests examples benchmarks scripts
 echo "test.sh: lint done after ${SECONDS} s"
-# wingstudio's bytecode, written once: a machine with PYTHONDONTWRITEBYTECODE set (this one)
-# writes none, and each of the suite's hundreds of Python processes (studio servers, their
-# workers, AVL workers, exports killed on purpose) compiled the modules it imports again
-.venv/bin/python -m compileall -q -j 0 wingstudio
 # the compiled simulator's cache, written on the core the type check leaves free
 # (scripts/warm_kernels.py says why)
 .venv/bin/python scripts/warm_kernels.py &
