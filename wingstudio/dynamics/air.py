@@ -62,7 +62,7 @@ class Air:
         # an atmosphere that fills a pass's air in one call of its own (a measured wind's
         # compiled field, wingstudio.identify.model.MeasuredWind.fill_air) and its scratch
         self._fill_air = None if propwash else getattr(atmosphere, "fill_air", None)
-        n = len(layout.bank.body) + len(layout.body_drags)
+        n = len(layout.bank.body) + len(layout.body_drags) if self._fill_air is not None else 0
         self._scratch = (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)))
 
     def _points_W(self, body: np.ndarray, p_B: np.ndarray) -> np.ndarray:
